@@ -1,0 +1,138 @@
+"""The ``saml`` console script (thin: parses arguments and calls the modules that do the work).
+
+Commands::
+
+    saml simulate --profile highway|urban --scenes N --seed S --out DIR
+    saml data stats SOURCE:PATH [--profile P] [--split S] [--json OUT]
+    saml data plot  SOURCE:PATH [--index I] [--out PNG]
+    saml data convert SOURCE:PATH --profile P --out DIR
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Callable
+
+from model.config import PROFILES, get_profile
+
+Command = Callable[[argparse.Namespace], int]
+
+
+def _write_json(obj: dict, path: str | None) -> None:
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(json.dumps(obj, indent=2) + "\n")
+        print(f"wrote {path}")
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from model.data.sim import simulate
+
+    card = simulate(args.profile, args.scenes, args.seed, args.out, workers=args.workers,
+                    progress=not args.quiet)
+    md = Path(args.out) / "datacard.md"
+    print(md.read_text() if md.is_file() else json.dumps(card, indent=2))
+    return 0
+
+
+def _resolve_profile(spec: str, profile: str | None) -> str:
+    from model.data.sources import dataset_profile
+
+    recorded = dataset_profile(spec)
+    return profile or recorded or "highway"
+
+
+def cmd_data_stats(args: argparse.Namespace) -> int:
+    from model.data.sources import open_dataset
+    from model.data.stats import dataset_stats, format_stats
+
+    profile = _resolve_profile(args.source, args.profile)
+    ds = open_dataset(args.source, profile, args.split, progress=True)
+    stats = {"source": args.source, "profile": profile, "split": args.split or "all",
+             **dataset_stats(ds, get_profile(profile).dt)}
+    print(f"{args.source}  profile={profile}  split={stats['split']}")
+    print(format_stats(stats))
+    _write_json(stats, args.json)
+    return 0
+
+
+def cmd_data_plot(args: argparse.Namespace) -> int:
+    from model.data.sources import open_dataset
+    from model.plotting import plot_sample
+
+    profile = _resolve_profile(args.source, args.profile)
+    ds = open_dataset(args.source, profile, args.split)
+    if not 0 <= args.index < len(ds):
+        raise ValueError(f"--index {args.index} out of range: {args.source} has {len(ds)} windows")
+    print(f"wrote {plot_sample(ds[args.index], args.out)}")
+    return 0
+
+
+def cmd_data_convert(args: argparse.Namespace) -> int:
+    from model.data.convert import convert
+
+    counts = convert(args.source.partition(":")[0], args.source.partition(":")[2],
+                     get_profile(args.profile), args.out, stride_s=args.stride)
+    print(json.dumps(counts, indent=2))
+    return 0
+
+
+def add_data_commands(sub: argparse._SubParsersAction) -> None:
+    data = sub.add_parser("data", help="inspect, plot and convert data sources")
+    dsub = data.add_subparsers(dest="data_command", required=True)
+    src_help = "SOURCE:PATH with SOURCE in sim, ngsim, highd, commonroad, nuscenes, av2, ethucy"
+
+    st = dsub.add_parser("stats", help="counts and long-tail statistics of a source")
+    st.add_argument("source", help=src_help)
+    st.add_argument("--profile", choices=sorted(PROFILES), help="default: the shards' profile, else highway")
+    st.add_argument("--split", choices=["train", "val", "test"], help="default: all windows")
+    st.add_argument("--json", help="also write the statistics to this JSON file")
+    st.set_defaults(func=cmd_data_stats)
+
+    pl = dsub.add_parser("plot", help="draw one window (lanes, agents, histories) to a PNG")
+    pl.add_argument("source", help=src_help)
+    pl.add_argument("--index", type=int, default=0, help="window index (default 0)")
+    pl.add_argument("--profile", choices=sorted(PROFILES))
+    pl.add_argument("--split", choices=["train", "val", "test"])
+    pl.add_argument("--out", default="scene.png", help="PNG path (default scene.png)")
+    pl.set_defaults(func=cmd_data_plot)
+
+    cv = dsub.add_parser("convert", help="read a raw source once and write train/val/test shards")
+    cv.add_argument("source", help=src_help)
+    cv.add_argument("--profile", choices=sorted(PROFILES), required=True)
+    cv.add_argument("--out", required=True, help="output folder (gets train/ val/ test/)")
+    cv.add_argument("--stride", type=float, default=1.0, help="window stride in seconds (default 1)")
+    cv.set_defaults(func=cmd_data_convert)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="saml", description="SAML long-tail motion forecasting")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="generate SUMO long-tail traffic windows as shards")
+    sim.add_argument("--profile", choices=["highway", "urban"], default="highway")
+    sim.add_argument("--scenes", type=int, required=True, help="number of target windows to write")
+    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--out", required=True, help="output shard folder")
+    sim.add_argument("--workers", type=int, default=2, help="simulation processes (default 2)")
+    sim.add_argument("--quiet", action="store_true", help="no progress bar")
+    sim.set_defaults(func=cmd_simulate)
+
+    add_data_commands(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"saml {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,180 @@
+"""Profiles (sampling rate, horizons) and the SAML model configuration.
+
+Every hyper-parameter of the paper is a field here with the paper's value as its default
+(embedding 64; temporal Transformer 2 layers x 4 heads; Bayesian MLPs 2 x 128 hidden; Adam lr
+5e-4; MAML inner lr 1e-3; lambda1 = lambda2 = 1).
+
+History length convention: ``history_steps`` *includes* the current frame. The highway profile's
+15 frames at 5 Hz therefore span t_now - 2.8 s ... t_now (the paper's "3 s, 15 frames").
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any
+
+ABLATIONS = ("none", "no_btp", "no_iae", "no_csm", "no_maml")
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Sampling and scene-extent settings that a checkpoint is trained for.
+
+    Attributes:
+        name: profile name.
+        dt: model step in seconds.
+        history_steps: observed frames, current frame included.
+        future_steps: predicted frames after the current one.
+        num_modes: default K.
+        max_agents: neighbours kept per target (nearest first), target excluded.
+        max_lanes: lane segments kept per target (nearest first).
+        lane_points: points per lane segment.
+        lane_spacing: metres between resampled lane points.
+        radius: metres around the target within which neighbours and lanes are kept.
+        batch_size: the paper's training batch size for this kind of data.
+    """
+
+    name: str
+    dt: float
+    history_steps: int
+    future_steps: int
+    num_modes: int
+    max_agents: int
+    max_lanes: int
+    lane_points: int
+    lane_spacing: float
+    radius: float
+    batch_size: int
+
+    @property
+    def history_seconds(self) -> float:
+        return (self.history_steps - 1) * self.dt
+
+    @property
+    def future_seconds(self) -> float:
+        return self.future_steps * self.dt
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+PROFILES: dict[str, Profile] = {
+    # NGSIM / highD: 5 Hz, 3 s history (15 frames), 5 s future (25 frames).
+    "highway": Profile("highway", 0.2, 15, 25, 6, 32, 64, 20, 2.5, 80.0, 256),
+    # nuScenes: 2 Hz, 2 s history (5 frames incl. current), 6 s future (12 frames).
+    "urban": Profile("urban", 0.5, 5, 12, 10, 32, 64, 20, 1.0, 50.0, 32),
+    # ETH/UCY: 2.5 Hz, 3.2 s of observation (8 frames), 4.8 s future (12 frames), K = 20.
+    "pedestrian": Profile("pedestrian", 0.4, 8, 12, 20, 32, 16, 20, 0.5, 15.0, 64),
+}
+
+
+def get_profile(name: str) -> Profile:
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ValueError(f"unknown profile {name!r}; choose one of {sorted(PROFILES)}") from None
+
+
+@dataclass
+class RSSConfig:
+    """Constants of the Responsibility-Sensitive Safety distances and the risk function.
+
+    Defaults follow Shalev-Shwartz et al. (2017) and common RSS parameterisations:
+    reaction time 0.5 s, max acceleration 3.5 m/s^2 during it, min comfortable braking 4 m/s^2,
+    max braking 8 m/s^2; lateral: 0.2 m/s^2 lateral acceleration, 0.8 m/s^2 lateral braking,
+    0.3 m margin; pedestrians react in 1.0 s. The risk function
+    ``1 - (1 + [d_safe - d]_+ / (beta d_safe))^-alpha`` uses alpha = 2, beta = 0.5.
+    """
+
+    reaction_time: float = 0.5
+    reaction_time_ped: float = 1.0
+    a_max: float = 3.5
+    b_min: float = 4.0
+    b_max: float = 8.0
+    a_lat_max: float = 0.2
+    b_lat_min: float = 0.8
+    lat_margin: float = 0.3
+    alpha: float = 2.0
+    beta: float = 0.5
+    alpha_lat: float = 2.0
+    beta_lat: float = 0.5
+
+
+@dataclass
+class SAMLConfig:
+    """Hyper-parameters of SAML. Defaults are the paper's (appendix E.3) or documented choices.
+
+    Attributes that the paper leaves open are documented where they are used.
+    """
+
+    profile: str = "highway"
+    num_modes: int = 6
+    input_dim: int = 6  # per-step features: x, y, vx, vy, cos(heading), sin(heading)
+    num_agent_types: int = 4
+    d_model: int = 64
+    temporal_layers: int = 2
+    temporal_heads: int = 4
+    attn_heads: int = 4
+    dropout: float = 0.0
+    # Bayesian Tail Perceiver
+    btp_hidden: int = 128
+    btp_latent: int = 64
+    btp_prior_sigma: float = 1.0
+    btp_init_rho: float = -5.0  # softplus(-5) ~ 0.0067 initial posterior std
+    btp_kl_temperature: float = 1e-3  # lambda in alpha_m = softmax(lambda * KL_m)
+    btp_mc_samples: int = 16
+    # Meta-Memory Adaptation
+    num_categories: int = 5
+    memory_momentum: float = 0.9
+    csm_tau: float = 5.0
+    csm_gamma: float = 10.0
+    csm_rho_init: float = 0.5
+    inner_lr: float = 1e-3
+    inner_steps: int = 1
+    # Tail metrics
+    neighbor_radius: float = 30.0  # R of the agent density R_ad, metres
+    rss: RSSConfig = field(default_factory=RSSConfig)
+    # Losses and optimisation
+    reg_loss: str = "laplace_nll"  # or "mse" (the paper's wording)
+    lambda_cls: float = 1.0
+    lambda1: float = 1.0  # Tail-Index rank loss
+    lambda2: float = 1.0  # meta loss
+    w_sep: float = 1.0
+    w_maml: float = 1.0
+    sep_margin: float = 0.5
+    lr: float = 5e-4
+    weight_decay: float = 0.0
+    grad_clip: float = 5.0
+    ablation: str = "none"
+
+    def __post_init__(self) -> None:
+        if self.ablation not in ABLATIONS:
+            raise ValueError(f"ablation must be one of {ABLATIONS}, got {self.ablation!r}")
+        if self.reg_loss not in ("laplace_nll", "mse"):
+            raise ValueError(f"reg_loss must be 'laplace_nll' or 'mse', got {self.reg_loss!r}")
+        if isinstance(self.rss, dict):
+            self.rss = RSSConfig(**self.rss)
+
+    @property
+    def profile_obj(self) -> Profile:
+        return get_profile(self.profile)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "SAMLConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown SAMLConfig fields: {sorted(unknown)}")
+        return cls(**d)
+
+    def replace(self, **kw: Any) -> "SAMLConfig":
+        return replace(self, **kw)
+
+    @classmethod
+    def for_profile(cls, profile: str, **kw: Any) -> "SAMLConfig":
+        p = get_profile(profile)
+        kw.setdefault("num_modes", p.num_modes)
+        return cls(profile=profile, **kw)

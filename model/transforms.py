@@ -1,0 +1,287 @@
+"""Scene -> padded, target-centric samples, and back.
+
+- ``derive_kinematics``: velocity by central finite differences, heading from *smoothed*
+  positions (per-step angles of noisy positions jitter), held while the agent stands still.
+- ``resample_track``: linear interpolation of a track onto the model's time grid.
+- ``to_target_frame`` / ``from_target_frame``: origin at the target's last observed position,
+  x along its heading.
+- ``build_sample`` and ``collate``: padding and masks for a DataLoader.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from model.config import Profile
+from model.scene import AGENT_TYPE_INDEX, AgentTrack, Batch, Lane, Scene
+
+MIN_SPEED_FOR_HEADING = 0.5  # m/s; below it the heading of the previous moving step is held
+
+
+def wrap_angle(a: np.ndarray | float) -> np.ndarray:
+    """Angles to (-pi, pi]."""
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _smooth(v: np.ndarray, window: int) -> np.ndarray:
+    """Centred moving average with shrinking windows at the ends (no phase shift)."""
+    if window <= 1 or v.shape[0] < 3:
+        return v.copy()
+    half = window // 2
+    c = np.concatenate([[0.0], np.cumsum(v)])
+    n = v.shape[0]
+    lo = np.clip(np.arange(n) - half, 0, n)
+    hi = np.clip(np.arange(n) + half + 1, 0, n)
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def finite_difference(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """dv/dt by central differences (one-sided at the ends); zeros for a single point."""
+    if t.shape[0] < 2:
+        return np.zeros_like(v)
+    return np.gradient(v, t, axis=0)
+
+
+def heading_from_positions(t: np.ndarray, x: np.ndarray, y: np.ndarray,
+                           smooth_window: int = 5, fallback: float = 0.0) -> np.ndarray:
+    """Heading (rad) from the direction of motion of smoothed positions.
+
+    Steps slower than ``MIN_SPEED_FOR_HEADING`` hold the last moving heading (or the first
+    later one, or ``fallback`` if the agent never moves).
+    """
+    n = t.shape[0]
+    if n < 2:
+        return np.full(n, fallback)
+    xs, ys = _smooth(x, smooth_window), _smooth(y, smooth_window)
+    vx, vy = finite_difference(t, xs), finite_difference(t, ys)
+    speed = np.hypot(vx, vy)
+    h = np.arctan2(vy, vx)
+    moving = speed >= MIN_SPEED_FOR_HEADING
+    if not moving.any():
+        return np.full(n, fallback)
+    idx = np.where(moving, np.arange(n), -1)
+    idx = np.maximum.accumulate(idx)
+    first = int(np.argmax(moving))
+    idx[idx < 0] = first
+    return h[idx]
+
+
+def derive_kinematics(track: AgentTrack) -> AgentTrack:
+    """Fill missing vx, vy and heading. Recorded values are kept as they are."""
+    vx, vy, heading = track.vx, track.vy, track.heading
+    if vx is None or vy is None:
+        vx = finite_difference(track.t, track.x)
+        vy = finite_difference(track.t, track.y)
+    if heading is None:
+        heading = heading_from_positions(track.t, track.x, track.y)
+    return AgentTrack(track.id, track.type, track.t, track.x, track.y, vx, vy, heading,
+                      track.length, track.width)
+
+
+def resample_track(track: AgentTrack, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interpolate a kinematically complete track onto ``times``.
+
+    Returns:
+        states: ``[len(times), 5]`` x, y, vx, vy, heading (NaN outside the track's span).
+        valid: ``[len(times)]`` bool, True inside the span (with a 1 ms tolerance).
+    """
+    assert track.vx is not None and track.vy is not None and track.heading is not None
+    t = track.t
+    valid = (times >= t[0] - 1e-3) & (times <= t[-1] + 1e-3)
+    out = np.full((times.shape[0], 5), np.nan)
+    if not valid.any():
+        return out, valid
+    tv = np.clip(times[valid], t[0], t[-1])
+    unwrapped = np.unwrap(track.heading)
+    for j, v in enumerate((track.x, track.y, track.vx, track.vy, unwrapped)):
+        out[valid, j] = np.interp(tv, t, v) if t.shape[0] > 1 else v[0]
+    out[valid, 4] = wrap_angle(out[valid, 4])
+    return out, valid
+
+
+def to_target_frame(xy: np.ndarray, origin: np.ndarray, theta: float) -> np.ndarray:
+    """World ``[..., 2]`` -> target frame (translate to ``origin``, rotate by ``-theta``)."""
+    c, s = np.cos(theta), np.sin(theta)
+    d = np.asarray(xy) - origin
+    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+
+
+def from_target_frame(xy: np.ndarray | torch.Tensor, origin, theta):
+    """Target frame ``[B, ..., 2]`` -> world. ``origin`` ``[B, 2]``, ``theta`` ``[B]``.
+
+    Works on numpy arrays and torch tensors alike (batched over the leading dimension).
+    """
+    lib = torch if isinstance(xy, torch.Tensor) else np
+    theta = lib.asarray(theta) if lib is np else theta
+    extra = xy.ndim - 2
+    shape = (-1,) + (1,) * extra
+    c, s = lib.cos(theta).reshape(shape), lib.sin(theta).reshape(shape)
+    o = origin.reshape((-1,) + (1,) * extra + (2,))
+    x = c * xy[..., 0] - s * xy[..., 1] + o[..., 0]
+    y = s * xy[..., 0] + c * xy[..., 1] + o[..., 1]
+    return lib.stack([x, y], -1)
+
+
+def rotate_vectors(v: np.ndarray, theta: float) -> np.ndarray:
+    """Rotate vectors ``[..., 2]`` by ``-theta`` (world -> target frame, no translation)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+def lane_segments(points: np.ndarray, spacing: float, seg_points: int) -> list[np.ndarray]:
+    """Resample a polyline every ``spacing`` metres and cut it into segments of at most
+    ``seg_points`` points that overlap by one point (so segments stay connected)."""
+    if points.shape[0] == 0:
+        return []
+    d = np.hypot(*np.diff(points, axis=0).T) if points.shape[0] > 1 else np.zeros(0)
+    keep = np.concatenate([[True], d > 1e-6])
+    points = points[keep]
+    if points.shape[0] == 1:
+        return [points]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+    n = max(int(np.ceil(s[-1] / spacing)) + 1, 2)
+    si = np.linspace(0.0, s[-1], n)
+    res = np.stack([np.interp(si, s, points[:, 0]), np.interp(si, s, points[:, 1])], -1)
+    step = seg_points - 1
+    return [res[i:i + seg_points] for i in range(0, max(n - 1, 1), step)]
+
+
+@dataclass
+class Sample:
+    """One target's padded arrays (``Batch`` rows before stacking); shapes as in ``Batch``
+    without the leading B."""
+
+    hist: np.ndarray
+    hist_mask: np.ndarray
+    agent_type: np.ndarray
+    agent_size: np.ndarray
+    lanes: np.ndarray
+    lane_mask: np.ndarray
+    fut: np.ndarray
+    fut_mask: np.ndarray
+    origin: np.ndarray
+    theta: float
+    t_now: float
+    scene_id: str
+    target_id: str
+    labels: dict[str, int] = field(default_factory=dict)
+
+
+def _agent_features(states: np.ndarray, valid: np.ndarray, origin: np.ndarray,
+                    theta: float) -> np.ndarray:
+    """``[T, 5]`` world states -> ``[T, 6]`` target-frame features, zeros where invalid."""
+    feat = np.zeros((states.shape[0], 6), dtype=np.float64)
+    if valid.any():
+        s = states[valid]
+        feat[valid, 0:2] = to_target_frame(s[:, 0:2], origin, theta)
+        feat[valid, 2:4] = rotate_vectors(s[:, 2:4], theta)
+        h = s[:, 4] - theta
+        feat[valid, 4], feat[valid, 5] = np.cos(h), np.sin(h)
+    return feat
+
+
+def history_times(t_now: float, profile: Profile) -> np.ndarray:
+    """``[T]`` history time grid ending at ``t_now`` (current frame included)."""
+    return t_now - profile.dt * np.arange(profile.history_steps - 1, -1, -1)
+
+
+def future_times(t_now: float, profile: Profile) -> np.ndarray:
+    """``[Tf]`` future time grid, ``t_now + dt ... t_now + Tf dt``."""
+    return t_now + profile.dt * np.arange(1, profile.future_steps + 1)
+
+
+def build_sample(scene: Scene, target_id: str, profile: Profile,
+                 max_agents: int | None = None, max_lanes: int | None = None) -> Sample:
+    """Target-centric padded sample of ``target_id`` in ``scene``.
+
+    Neighbours are the agents observed at some history step, nearest (at the current frame, or
+    their last observed step) first, within ``profile.radius``; lanes are cut into segments and
+    the nearest ``max_lanes`` segments within the radius kept.
+    """
+    max_agents = profile.max_agents if max_agents is None else max_agents
+    max_lanes = profile.max_lanes if max_lanes is None else max_lanes
+    th, tf = history_times(scene.t_now, profile), future_times(scene.t_now, profile)
+    target = derive_kinematics(scene.agent(target_id))
+    t_states, t_valid = resample_track(target, th)
+    if not t_valid[-1]:
+        raise ValueError(f"scene {scene.scene_id!r}: target {target_id!r} is not observed at "
+                         f"t_now={scene.t_now:.3f}")
+    origin = t_states[-1, 0:2].copy()
+    theta = float(t_states[-1, 4])
+
+    neighbours = []
+    for a in scene.agents:
+        if a.id == target_id:
+            continue
+        st, va = resample_track(derive_kinematics(a), th)
+        if not va.any():
+            continue
+        last = st[np.where(va)[0][-1], 0:2]
+        dist = float(np.hypot(*(last - origin)))
+        if dist <= profile.radius:
+            neighbours.append((dist, a, st, va))
+    neighbours.sort(key=lambda n: n[0])
+    neighbours = neighbours[:max_agents]
+
+    A, T = 1 + max_agents, profile.history_steps
+    hist = np.zeros((A, T, 6))
+    mask = np.zeros((A, T), dtype=bool)
+    atype = np.full(A, AGENT_TYPE_INDEX["unknown"], dtype=np.int64)
+    size = np.zeros((A, 2))
+    rows = [(target, t_states, t_valid)] + [(a, st, va) for _, a, st, va in neighbours]
+    for i, (a, st, va) in enumerate(rows):
+        hist[i] = _agent_features(st, va, origin, theta)
+        mask[i] = va
+        atype[i] = AGENT_TYPE_INDEX[a.type]
+        size[i] = (a.length, a.width)
+
+    fut = np.zeros((profile.future_steps, 2))
+    f_states, f_valid = resample_track(target, tf)
+    if f_valid.any():
+        fut[f_valid] = to_target_frame(f_states[f_valid, 0:2], origin, theta)
+
+    lanes, lane_mask = _lane_tensor(scene.lanes, origin, theta, profile, max_lanes)
+    return Sample(hist.astype(np.float32), mask, atype, size.astype(np.float32), lanes,
+                  lane_mask, fut.astype(np.float32), f_valid, origin, theta, scene.t_now,
+                  scene.scene_id, target_id)
+
+
+def _lane_tensor(lanes: list[Lane], origin: np.ndarray, theta: float, profile: Profile,
+                 max_lanes: int) -> tuple[np.ndarray, np.ndarray]:
+    P = profile.lane_points
+    segs = []
+    for lane in lanes:
+        pts = to_target_frame(lane.points, origin, theta)
+        for seg in lane_segments(pts, profile.lane_spacing, P):
+            dist = float(np.min(np.hypot(seg[:, 0], seg[:, 1])))
+            if dist <= profile.radius:
+                segs.append((dist, seg))
+    segs.sort(key=lambda s: s[0])
+    out = np.zeros((max_lanes, P, 2), dtype=np.float32)
+    mask = np.zeros((max_lanes, P), dtype=bool)
+    for i, (_, seg) in enumerate(segs[:max_lanes]):
+        out[i, :seg.shape[0]] = seg
+        mask[i, :seg.shape[0]] = True
+    return out, mask
+
+
+def collate(samples: list[Sample]) -> Batch:
+    """Stack samples into a ``Batch`` (for ``DataLoader(collate_fn=collate)``)."""
+    def stack(name: str, dtype=None) -> torch.Tensor:
+        arr = np.stack([getattr(s, name) for s in samples])
+        t = torch.from_numpy(arr)
+        return t.to(dtype) if dtype is not None else t
+
+    return Batch(
+        hist=stack("hist", torch.float32), hist_mask=stack("hist_mask", torch.bool),
+        agent_type=stack("agent_type", torch.int64), agent_size=stack("agent_size", torch.float32),
+        lanes=stack("lanes", torch.float32), lane_mask=stack("lane_mask", torch.bool),
+        fut=stack("fut", torch.float32), fut_mask=stack("fut_mask", torch.bool),
+        origin=stack("origin", torch.float64),
+        theta=torch.tensor([s.theta for s in samples], dtype=torch.float64),
+        t_now=torch.tensor([s.t_now for s in samples], dtype=torch.float64),
+        scene_ids=[s.scene_id for s in samples], target_ids=[s.target_id for s in samples],
+    )

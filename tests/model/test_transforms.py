@@ -1,0 +1,132 @@
+import numpy as np
+import pytest
+import torch
+
+from model.config import get_profile
+from model.scene import AgentTrack, Lane, Scene
+from model.transforms import (build_sample, collate, derive_kinematics, from_target_frame,
+                              heading_from_positions, lane_segments, resample_track,
+                              to_target_frame, wrap_angle)
+
+HW = get_profile("highway")
+
+
+def straight_track(aid, x0, y0, vx, vy, t0=0.0, t1=8.0, dt=0.1, **kw):
+    t = np.arange(t0, t1 + 1e-9, dt)
+    return AgentTrack(aid, kw.pop("type", "vehicle"), t, x0 + vx * (t - t0), y0 + vy * (t - t0), **kw)
+
+
+def test_target_frame_round_trip_and_orientation():
+    rng = np.random.default_rng(0)
+    xy = rng.normal(size=(7, 2)) * 50
+    origin, theta = np.array([12.0, -3.0]), 0.7
+    local = to_target_frame(xy, origin, theta)
+    back = from_target_frame(local[None], origin[None], np.array([theta]))[0]
+    np.testing.assert_allclose(back, xy, atol=1e-9)
+    # a point one metre ahead along the heading lands on +x
+    ahead = origin + [np.cos(theta), np.sin(theta)]
+    np.testing.assert_allclose(to_target_frame(ahead[None], origin, theta), [[1.0, 0.0]], atol=1e-12)
+    tb = from_target_frame(torch.tensor(local[None]), torch.tensor(origin[None]),
+                           torch.tensor([theta], dtype=torch.float64))
+    np.testing.assert_allclose(tb[0].numpy(), xy, atol=1e-9)
+
+
+def test_heading_from_noisy_positions_is_smooth_and_held_when_stopped():
+    rng = np.random.default_rng(1)
+    t = np.arange(0, 5, 0.1)
+    x = 10 * t + rng.normal(scale=0.05, size=t.size)
+    y = 0.3 * t + rng.normal(scale=0.05, size=t.size)
+    h = heading_from_positions(t, x, y)
+    assert np.max(np.abs(h - np.arctan2(0.3, 10))) < 0.02
+    # standing still: no heading jitter, the last moving heading is held
+    t2 = np.arange(0, 4, 0.1)
+    x2 = np.where(t2 < 2, 5 * t2, 10.0) + rng.normal(scale=0.02, size=t2.size) * (t2 >= 2)
+    h2 = heading_from_positions(t2, x2, np.zeros_like(t2))
+    assert np.all(np.abs(wrap_angle(h2)) < 0.05)
+
+
+def test_derive_kinematics_keeps_recorded_and_fills_missing():
+    tr = straight_track("a", 0, 0, 10, 5)
+    d = derive_kinematics(tr)
+    np.testing.assert_allclose(d.vx, 10, atol=1e-9)
+    np.testing.assert_allclose(d.vy, 5, atol=1e-9)
+    np.testing.assert_allclose(d.heading, np.arctan2(5, 10), atol=1e-6)
+    t = np.arange(0, 8.01, 0.1)
+    rec = AgentTrack("b", "vehicle", t, 10 * t, 0 * t, vx=np.full(t.size, 3.0), vy=np.zeros(t.size),
+                     heading=np.full(t.size, 0.1))
+    d2 = derive_kinematics(rec)
+    np.testing.assert_allclose(d2.vx, 3.0)
+    np.testing.assert_allclose(d2.heading, 0.1)
+
+
+def test_resample_interpolates_and_masks_outside_span():
+    tr = derive_kinematics(straight_track("a", 0, 0, 10, 0, t0=1.0, t1=3.0))
+    st, valid = resample_track(tr, np.array([0.5, 1.0, 1.3, 3.0, 3.5]))
+    assert valid.tolist() == [False, True, True, True, False]
+    np.testing.assert_allclose(st[valid, 0], [0.0, 3.0, 20.0], atol=1e-9)
+    assert np.isnan(st[0]).all()
+
+
+def test_resample_heading_across_pi_does_not_average_to_zero():
+    t = np.array([0.0, 1.0])
+    tr = AgentTrack("a", "vehicle", t, np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2),
+                    np.array([np.pi - 0.1, -np.pi + 0.1]))
+    st, _ = resample_track(tr, np.array([0.5]))
+    assert abs(abs(st[0, 4]) - np.pi) < 1e-9
+
+
+def test_lane_segments_spacing_and_overlap():
+    segs = lane_segments(np.array([[0.0, 0.0], [100.0, 0.0]]), 2.5, 20)
+    assert all(len(s) <= 20 for s in segs)
+    np.testing.assert_allclose(np.diff(segs[0][:, 0]), 2.5)
+    np.testing.assert_allclose(segs[0][-1], segs[1][0])  # connected
+    assert segs[-1][-1, 0] == pytest.approx(100.0)
+
+
+def make_scene():
+    tgt = straight_track("t", 100.0, 50.0, 0.0, 20.0)  # driving north
+    nb = straight_track("n", 103.5, 40.0, 0.0, 18.0)
+    far = straight_track("far", 1000.0, 0.0, 1.0, 0.0)
+    lanes = [Lane("l0", [[100.0, 0.0], [100.0, 400.0]]), Lane("l1", [[103.5, 0.0], [103.5, 400.0]])]
+    return Scene("s0", [tgt, nb, far], lanes, ["t"], t_now=3.0, source="test")
+
+
+def test_build_sample_target_centric_with_masks():
+    s = build_sample(make_scene(), "t", HW)
+    assert s.hist.shape == (1 + HW.max_agents, HW.history_steps, 6)
+    assert s.fut.shape == (HW.future_steps, 2)
+    np.testing.assert_allclose(s.hist[0, -1, :2], [0, 0], atol=1e-5)  # origin at current position
+    np.testing.assert_allclose(s.hist[0, -1, 2:4], [20, 0], atol=1e-4)  # velocity along +x
+    np.testing.assert_allclose(s.fut[:, 0], 20 * 0.2 * np.arange(1, 26), atol=1e-3)
+    np.testing.assert_allclose(s.fut[:, 1], 0, atol=1e-4)
+    # neighbour: behind-right (east of a north-bound car is its right, -y in the target frame)
+    assert s.hist_mask[1].all() and not s.hist_mask[2:].any()  # "far" is outside the radius
+    assert s.hist[1, -1, 1] == pytest.approx(-3.5, abs=1e-4)
+    assert s.lane_mask.any(axis=1).sum() >= 2
+    assert np.isfinite(s.hist).all() and np.isfinite(s.lanes).all()
+
+
+def test_build_sample_pads_short_history_at_start():
+    sc = make_scene()
+    sc.agents[1] = straight_track("n", 103.5, 40.0, 0.0, 18.0, t0=2.0)
+    s = build_sample(sc, "t", HW)
+    m = s.hist_mask[1]
+    assert not m[0] and m[-1] and m.sum() == 6  # 2.0 .. 3.0 s at 0.2 s
+    assert (s.hist[1][~m] == 0).all()
+
+
+def test_collate_shapes_and_dtypes():
+    sc = make_scene()
+    b = collate([build_sample(sc, "t", HW)] * 3)
+    assert b.hist.shape == (3, 33, 15, 6) and b.hist.dtype == torch.float32
+    assert b.hist_mask.dtype == torch.bool and b.lanes.shape == (3, 64, 20, 2)
+    assert b.origin.dtype == torch.float64 and len(b.target_ids) == 3
+    sub = b.index([0, 2])
+    assert len(sub) == 2 and sub.target_ids == ["t", "t"]
+
+
+def test_agent_validation_names_the_field():
+    with pytest.raises(ValueError, match="vx"):
+        AgentTrack("a", "vehicle", [0, 1], [0, 1], [0, 1], vx=[1, 2, 3])
+    with pytest.raises(ValueError, match="type"):
+        AgentTrack("a", "tank", [0, 1], [0, 1], [0, 1])
