@@ -193,6 +193,31 @@ def future_times(t_now: float, profile: Profile) -> np.ndarray:
     return t_now + profile.dt * np.arange(1, profile.future_steps + 1)
 
 
+def observed_part(track: AgentTrack, t_now: float) -> AgentTrack | None:
+    """The track up to ``t_now`` (None if it starts later). Kinematics derived from it never see
+    the future: at ``t_now`` the velocity is a backward difference and the heading smoothing
+    window shrinks to past samples."""
+    keep = track.t <= t_now + 1e-6
+    if not keep.any():
+        return None
+    cut = lambda v: None if v is None else v[keep]  # noqa: E731
+    return AgentTrack(track.id, track.type, track.t[keep], track.x[keep], track.y[keep],
+                      cut(track.vx), cut(track.vy), cut(track.heading), track.length, track.width)
+
+
+def _future_positions(track: AgentTrack, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``[len(times), 2]`` interpolated positions and their validity (only x, y are used)."""
+    t = track.t
+    valid = (times >= t[0] - 1e-3) & (times <= t[-1] + 1e-3)
+    out = np.zeros((times.shape[0], 2))
+    if valid.any() and t.shape[0] > 1:
+        tv = np.clip(times[valid], t[0], t[-1])
+        out[valid] = np.stack([np.interp(tv, t, track.x), np.interp(tv, t, track.y)], -1)
+    elif valid.any():
+        out[valid] = [track.x[0], track.y[0]]
+    return out, valid
+
+
 def build_sample(scene: Scene, target_id: str, profile: Profile,
                  max_agents: int | None = None, max_lanes: int | None = None) -> Sample:
     """Target-centric padded sample of ``target_id`` in ``scene``.
@@ -204,7 +229,12 @@ def build_sample(scene: Scene, target_id: str, profile: Profile,
     max_agents = profile.max_agents if max_agents is None else max_agents
     max_lanes = profile.max_lanes if max_lanes is None else max_lanes
     th, tf = history_times(scene.t_now, profile), future_times(scene.t_now, profile)
-    target = derive_kinematics(scene.agent(target_id))
+    full_target = scene.agent(target_id)
+    past = observed_part(full_target, scene.t_now)
+    if past is None:
+        raise ValueError(f"scene {scene.scene_id!r}: target {target_id!r} is not observed at "
+                         f"t_now={scene.t_now:.3f}")
+    target = derive_kinematics(past)
     t_states, t_valid = resample_track(target, th)
     if not t_valid[-1]:
         raise ValueError(f"scene {scene.scene_id!r}: target {target_id!r} is not observed at "
@@ -215,6 +245,9 @@ def build_sample(scene: Scene, target_id: str, profile: Profile,
     neighbours = []
     for a in scene.agents:
         if a.id == target_id:
+            continue
+        a = observed_part(a, scene.t_now)
+        if a is None:
             continue
         st, va = resample_track(derive_kinematics(a), th)
         if not va.any():
@@ -239,9 +272,9 @@ def build_sample(scene: Scene, target_id: str, profile: Profile,
         size[i] = (a.length, a.width)
 
     fut = np.zeros((profile.future_steps, 2))
-    f_states, f_valid = resample_track(target, tf)
+    f_xy, f_valid = _future_positions(full_target, tf)
     if f_valid.any():
-        fut[f_valid] = to_target_frame(f_states[f_valid, 0:2], origin, theta)
+        fut[f_valid] = to_target_frame(f_xy[f_valid], origin, theta)
 
     lanes, lane_mask = _lane_tensor(scene.lanes, origin, theta, profile, max_lanes)
     return Sample(hist.astype(np.float32), mask, atype, size.astype(np.float32), lanes,

@@ -130,3 +130,15 @@ def test_agent_validation_names_the_field():
         AgentTrack("a", "vehicle", [0, 1], [0, 1], [0, 1], vx=[1, 2, 3])
     with pytest.raises(ValueError, match="type"):
         AgentTrack("a", "tank", [0, 1], [0, 1], [0, 1])
+
+
+def test_inputs_never_see_the_future():
+    """Changing the track after t_now must not change any history feature."""
+    sc = make_scene()
+    a = build_sample(sc, "t", HW)
+    tgt = sc.agents[0]
+    bend = tgt.t > sc.t_now + 1e-6
+    sc.agents[0] = AgentTrack("t", "vehicle", tgt.t, np.where(bend, tgt.x + 5 * (tgt.t - 3) ** 2, tgt.x), tgt.y)
+    b = build_sample(sc, "t", HW)
+    np.testing.assert_array_equal(a.hist, b.hist)
+    assert not np.allclose(a.fut, b.fut)
