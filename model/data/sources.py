@@ -98,7 +98,7 @@ def iter_scenes(spec: str, profile: Profile, split: str | None = None,
     """Canonical scenes of a raw (non-shard) source."""
     _check_split(split)
     name, path = parse_spec(spec)
-    if not path.exists():
+    if not Path(str(path).partition("?")[0]).exists():  # PATH may carry a query: DIR?groups=1-14
         raise FileNotFoundError(f"{spec}: {path} does not exist")
     module = importlib.import_module(SOURCES[name])
     if not hasattr(module, "load_scenes"):

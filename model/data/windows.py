@@ -85,10 +85,12 @@ def stride_steps(stride_s: float, profile: Profile) -> int:
     return max(1, int(round(stride_s / profile.dt)))
 
 
-def window_times(t_start: float, t_end: float, profile: Profile, stride_s: float) -> np.ndarray:
-    """``[W]`` current times ``t_start + H + k * stride`` whose window ends by ``t_end``."""
+def window_times(t_start: float, t_end: float, profile: Profile, stride_s: float,
+                 history_s: float | None = None) -> np.ndarray:
+    """``[W]`` current times ``t_start + H + k * stride`` whose window ends by ``t_end``
+    (``H`` = ``history_s``, by default the profile's whole history)."""
     step = stride_steps(stride_s, profile) * profile.dt
-    first = t_start + profile.history_seconds
+    first = t_start + (profile.history_seconds if history_s is None else history_s)
     last = t_end - profile.future_seconds
     if last < first - TIME_TOLERANCE:
         return np.zeros(0)
@@ -148,7 +150,8 @@ def cut_windows(tracks: Sequence[AgentTrack], lanes: Iterable[Lane], profile: Pr
                 stride_s: float, source: str, recording: str,
                 target_filter: Callable[[AgentTrack], bool] | None = None,
                 neighbours_full_window: bool = False, max_gap_s: float | None = None,
-                time_origin: float | None = None) -> Iterator[Scene]:
+                time_origin: float | None = None,
+                min_history_s: float | None = None) -> Iterator[Scene]:
     """Yield one ``Scene`` per (window, eligible target) of a recording, ordered by time, then
     by the order of ``tracks``.
 
@@ -165,6 +168,9 @@ def cut_windows(tracks: Sequence[AgentTrack], lanes: Iterable[Lane], profile: Pr
         max_gap_s: widest gap between samples that still counts as covered
             (default ``1.5 * profile.dt``).
         time_origin: ``t_start`` of the window grid (default: the earliest sample).
+        min_history_s: a target needs only this much observed history (the rest is padded,
+            as ``build_sample`` masks it); default: the profile's whole history. The future
+            must always be fully observed.
 
     Yields:
         Scenes with one target each; tracks trimmed to ``[t_now - H, t_now + F]`` and ids scoped
@@ -182,12 +188,13 @@ def cut_windows(tracks: Sequence[AgentTrack], lanes: Iterable[Lane], profile: Pr
     may_target = np.array([target_filter is None or bool(target_filter(tr)) for tr in tracks])
     t_start = float(first_t.min()) if time_origin is None else float(time_origin)
     history, future = profile.history_seconds, profile.future_seconds
+    needed = history if min_history_s is None else min(min_history_s, history)
 
-    for t_now in window_times(t_start, float(last_t.max()), profile, stride_s):
+    for t_now in window_times(t_start, float(last_t.max()), profile, stride_s, needed):
         lo, hi = t_now - history, t_now + future
         overlaps = np.flatnonzero((first_t <= t_now + TIME_TOLERANCE)
                                   & (last_t >= lo - TIME_TOLERANCE))
-        full = [i for i in overlaps if coverage[i].covers(lo, hi)]
+        full = [i for i in overlaps if coverage[i].covers(t_now - needed, hi)]
         targets = [i for i in full if may_target[i]]
         if not targets:
             continue

@@ -57,6 +57,29 @@ def test_a_missing_sample_breaks_target_coverage():
     assert t_nows == pytest.approx([9.8, 10.8, 11.8, 12.8, 13.8, 14.8])
 
 
+def test_min_history_admits_a_target_with_1_s_of_history_and_the_sample_masks_the_rest():
+    a = track("a", 0.0, 6.0)             # exactly 1 s + 5 s: only t_now = 1.0
+    b = track("b", 0.2, 6.0, y=3.0)      # 0.8 s of history at t_now = 1.0: a neighbour only
+    assert list(cut_windows([a, b], [], HIGHWAY, 1.0, "s", "r")) == []  # 7.8 s needed
+    scenes = list(cut_windows([a, b], [], HIGHWAY, 1.0, "s", "r", min_history_s=1.0))
+    assert [s.scene_id for s in scenes] == ["s/r/1.00/a"]
+    s = scenes[0]
+    assert s.t_now == pytest.approx(1.0)
+    tgt = s.agent("r/a")
+    past = tgt.t[tgt.t <= s.t_now + 1e-9]
+    assert s.t_now - past[0] == pytest.approx(1.0) and len(past) == 6  # 0.0, 0.2, ..., 1.0
+    assert {x.id for x in s.agents} == {"r/a", "r/b"}
+
+    sample = build_sample(s, "r/a", HIGHWAY)
+    # history steps at t_now - 2.8 ... t_now, i.e. -1.8 ... 1.0: the first 9 are not observed
+    np.testing.assert_array_equal(sample.hist_mask[0], [False] * 9 + [True] * 6)
+    np.testing.assert_array_equal(sample.hist[0, :9], 0.0)
+    np.testing.assert_allclose(sample.hist[0, 9:, 0], 10.0 * (np.arange(6) * 0.2 - 1.0), atol=1e-4)
+    np.testing.assert_array_equal(sample.hist_mask[1], [False] * 10 + [True] * 5)  # b from 0.2
+    assert sample.fut_mask.all()
+    np.testing.assert_allclose(sample.fut[-1], [50.0, 0.0], atol=1e-4)  # 10 m/s for 5 s
+
+
 def test_neighbours_need_a_history_sample_and_tracks_are_trimmed():
     target = track("t", 0.0, 20.0)
     only_future = track("f", 4.0, 20.0, y=3.0)   # appears after t_now = 2.8
