@@ -128,7 +128,11 @@ class SAMLConfig:
     memory_momentum: float = 0.9
     csm_tau: float = 5.0
     csm_gamma: float = 10.0
-    csm_rho_init: float = 0.5
+    # rho is compared with max(s), and s is the cosine scaled by tau (paper eq. s = cos * tau),
+    # so it lives on [-tau, tau]. 0.9 tau keeps the gate lambda = sigmoid(gamma (max s - rho))
+    # in its active range after memory initialisation (measured max s ~ 4.4 at tau = 5); an
+    # initial rho far below max s saturates lambda at 1 and silences the cognitive set.
+    csm_rho_init: float = 4.5
     inner_lr: float = 1e-3
     inner_steps: int = 1
     # Tail metrics

@@ -1,7 +1,9 @@
 """Scene -> padded, target-centric samples, and back.
 
-- ``derive_kinematics``: velocity by central finite differences, heading from *smoothed*
-  positions (per-step angles of noisy positions jitter), held while the agent stands still.
+- ``derive_kinematics``: velocity by a local quadratic fit of the positions (a finite difference
+  that averages noise and is one-sided, yet unbiased, at the current frame), heading from the
+  direction of that velocity (per-step angles of noisy positions jitter), held while the agent
+  stands still.
 - ``resample_track``: linear interpolation of a track onto the model's time grid.
 - ``to_target_frame`` / ``from_target_frame``: origin at the target's last observed position,
   x along its heading.
@@ -26,28 +28,57 @@ def wrap_angle(a: np.ndarray | float) -> np.ndarray:
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
-def _smooth(v: np.ndarray, window: int) -> np.ndarray:
-    """Centred moving average with shrinking windows at the ends (no phase shift)."""
-    if window <= 1 or v.shape[0] < 3:
-        return v.copy()
-    half = window // 2
-    c = np.concatenate([[0.0], np.cumsum(v)])
-    n = v.shape[0]
-    lo = np.clip(np.arange(n) - half, 0, n)
-    hi = np.clip(np.arange(n) + half + 1, 0, n)
-    return (c[hi] - c[lo]) / (hi - lo)
-
-
-def finite_difference(t: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """dv/dt by central differences (one-sided at the ends); zeros for a single point."""
+def finite_difference(t: np.ndarray, v: np.ndarray, edge_order: int = 2) -> np.ndarray:
+    """dv/dt by central differences, second-order one-sided at the ends (exact for constant
+    acceleration, so the current frame's velocity has no half-step lag); zeros for one point."""
     if t.shape[0] < 2:
         return np.zeros_like(v)
-    return np.gradient(v, t, axis=0)
+    return np.gradient(v, t, axis=0, edge_order=edge_order if t.shape[0] >= 3 else 1)
+
+
+def _half_window(t: np.ndarray, seconds: float) -> int:
+    """Samples on each side that span about ``seconds`` at the track's median step (>= 1)."""
+    step = float(np.median(np.diff(t))) if t.shape[0] > 1 else 1.0
+    return max(1, int(round(seconds / max(step, 1e-6))))
+
+
+VELOCITY_HALF_WINDOW_S = 0.2  # 5 samples at 10 Hz, 3 at 5 Hz
+HEADING_HALF_WINDOW_S = 0.3  # 7 samples at 10 Hz, 3 at 5 Hz
+
+
+def local_quadratic_velocity(t: np.ndarray, x: np.ndarray, y: np.ndarray,
+                             half_window_s: float = VELOCITY_HALF_WINDOW_S) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity from a least-squares quadratic fitted to the positions in a window of
+    ``2 h + 1`` samples centred on each one, ``h`` samples spanning ``half_window_s`` (shifted
+    inside the track at the ends, so the last sample's window holds only the past).
+
+    A Savitzky-Golay derivative for irregular times: noise is averaged over the window, yet the
+    estimate is exact for constant acceleration, also at the last sample (a moving average
+    there would lag by half its width).
+    """
+    n = t.shape[0]
+    if n < 3:
+        return finite_difference(t, x, 1), finite_difference(t, y, 1)
+    half_window = _half_window(t, half_window_s)
+    width = min(2 * half_window + 1, n)
+    start = np.clip(np.arange(n) - half_window, 0, n - width)  # shifted, not shrunk, at the ends
+    idx = start[:, None] + np.arange(width)[None, :]
+    valid = np.ones_like(idx, dtype=bool)
+    tau = np.where(valid, t[idx] - t[:, None], 0.0)
+    scale = np.maximum(np.abs(tau).max(axis=1, keepdims=True), 1e-9)
+    tau = tau / scale  # conditioning
+    w = valid.astype(np.float64)
+    powers = np.stack([np.ones_like(tau), tau, tau ** 2], -1) * w[..., None]  # [n, W, 3]
+    ata = np.einsum("nwi,nwj->nij", powers, powers)
+    rhs = np.einsum("nwi,nwk->nik", powers, np.stack([x[idx], y[idx]], -1))  # [n, 3, 2]
+    coef = np.linalg.solve(ata + 1e-12 * np.eye(3), rhs)
+    return coef[:, 1, 0] / scale[:, 0], coef[:, 1, 1] / scale[:, 0]
 
 
 def heading_from_positions(t: np.ndarray, x: np.ndarray, y: np.ndarray,
-                           smooth_window: int = 5, fallback: float = 0.0) -> np.ndarray:
-    """Heading (rad) from the direction of motion of smoothed positions.
+                           half_window_s: float = HEADING_HALF_WINDOW_S,
+                           fallback: float = 0.0) -> np.ndarray:
+    """Heading (rad) from the direction of motion, via ``local_quadratic_velocity``.
 
     Steps slower than ``MIN_SPEED_FOR_HEADING`` hold the last moving heading (or the first
     later one, or ``fallback`` if the agent never moves).
@@ -55,8 +86,7 @@ def heading_from_positions(t: np.ndarray, x: np.ndarray, y: np.ndarray,
     n = t.shape[0]
     if n < 2:
         return np.full(n, fallback)
-    xs, ys = _smooth(x, smooth_window), _smooth(y, smooth_window)
-    vx, vy = finite_difference(t, xs), finite_difference(t, ys)
+    vx, vy = local_quadratic_velocity(t, x, y, half_window_s)
     speed = np.hypot(vx, vy)
     h = np.arctan2(vy, vx)
     moving = speed >= MIN_SPEED_FOR_HEADING
@@ -73,8 +103,7 @@ def derive_kinematics(track: AgentTrack) -> AgentTrack:
     """Fill missing vx, vy and heading. Recorded values are kept as they are."""
     vx, vy, heading = track.vx, track.vy, track.heading
     if vx is None or vy is None:
-        vx = finite_difference(track.t, track.x)
-        vy = finite_difference(track.t, track.y)
+        vx, vy = local_quadratic_velocity(track.t, track.x, track.y)
     if heading is None:
         heading = heading_from_positions(track.t, track.x, track.y)
     return AgentTrack(track.id, track.type, track.t, track.x, track.y, vx, vy, heading,

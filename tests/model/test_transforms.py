@@ -37,12 +37,25 @@ def test_heading_from_noisy_positions_is_smooth_and_held_when_stopped():
     x = 10 * t + rng.normal(scale=0.05, size=t.size)
     y = 0.3 * t + rng.normal(scale=0.05, size=t.size)
     h = heading_from_positions(t, x, y)
-    assert np.max(np.abs(h - np.arctan2(0.3, 10))) < 0.02
+    err = np.abs(h - np.arctan2(0.3, 10))
+    assert np.max(err[:-1]) < 0.02
+    # the current frame's estimate sees only the past: unbiased (see the circle test) but noisier
+    assert err[-1] < 0.035
     # standing still: no heading jitter, the last moving heading is held
     t2 = np.arange(0, 4, 0.1)
     x2 = np.where(t2 < 2, 5 * t2, 10.0) + rng.normal(scale=0.02, size=t2.size) * (t2 >= 2)
     h2 = heading_from_positions(t2, x2, np.zeros_like(t2))
     assert np.all(np.abs(wrap_angle(h2)) < 0.05)
+
+
+def test_current_heading_and_velocity_have_no_lag_on_a_turn():
+    """Past-only estimates at the last sample must not lag (a moving average would)."""
+    r, v = 50.0, 10.0
+    t = np.arange(0, 3.01, 0.1)
+    ang = v * t / r
+    d = derive_kinematics(AgentTrack("c", "vehicle", t, r * np.sin(ang), r - r * np.cos(ang)))
+    assert abs(d.heading[-1] - ang[-1]) < 2e-3
+    np.testing.assert_allclose([d.vx[-1], d.vy[-1]], [v * np.cos(ang[-1]), v * np.sin(ang[-1])], atol=0.02)
 
 
 def test_derive_kinematics_keeps_recorded_and_fills_missing():

@@ -1,0 +1,67 @@
+import torch
+
+from model.config import SAMLConfig
+from model.saml.decoder import MIN_SCALE, MultimodalDecoder, constant_velocity_prior
+
+
+def _decoder(seed=0, **kw) -> MultimodalDecoder:
+    torch.manual_seed(seed)
+    return MultimodalDecoder(SAMLConfig(**kw))
+
+
+def test_shapes_positive_scales_and_probabilities_sum_to_one():
+    dec = _decoder()
+    f_v = torch.randn(3, 6, 64) * 5.0
+    v0 = torch.randn(3, 2) * 10.0
+    loc, scale, logits, prob = dec(f_v, v0)
+    assert loc.shape == (3, 6, 25, 2) and scale.shape == (3, 6, 25, 2)
+    assert logits.shape == (3, 6) and prob.shape == (3, 6)
+    assert (scale >= MIN_SCALE).all()
+    assert torch.allclose(prob.sum(-1), torch.ones(3), atol=1e-6)
+    assert torch.allclose(prob, torch.softmax(logits, -1))
+
+
+def test_scale_stays_positive_for_extreme_features():
+    dec = _decoder(1)
+    with torch.no_grad():
+        for p in dec.scale_head.parameters():
+            p.fill_(-50.0)
+    _, scale, _, _ = dec(torch.ones(2, 6, 64), torch.zeros(2, 2))
+    assert (scale > 0).all() and torch.allclose(scale, torch.full_like(scale, MIN_SCALE))
+
+
+def test_zero_offsets_give_exactly_the_constant_velocity_prior():
+    dec = _decoder(2, profile="urban", num_modes=10)
+    with torch.no_grad():
+        for p in dec.offset_head[-1].parameters():
+            p.zero_()
+    v0 = torch.tensor([[10.0, 0.0], [3.0, -1.5]])
+    loc, _, _, _ = dec(torch.randn(2, 10, 64), v0)
+    dt = 0.5
+    t = torch.arange(1, 13, dtype=torch.float32) * dt
+    assert torch.allclose(loc[0, :, :, 0], (10.0 * t).expand(10, 12))
+    assert torch.allclose(loc[0, :, :, 1], torch.zeros(10, 12))
+    assert torch.allclose(loc[1, 3, :, 0], 3.0 * t)
+    assert torch.allclose(loc[1, 3, :, 1], -1.5 * t)
+    assert torch.allclose(loc, constant_velocity_prior(v0, 12, dt).expand_as(loc))
+
+
+def test_fresh_decoder_starts_near_constant_velocity_with_distinct_modes():
+    dec = _decoder(3)
+    v0 = torch.tensor([[20.0, 0.5]])
+    loc, _, _, _ = dec(torch.randn(1, 6, 64), v0)
+    prior = constant_velocity_prior(v0, 25, 0.2)
+    deviation = (loc - prior).norm(dim=-1)
+    assert deviation.max() < 0.5  # metres
+    assert (loc[0, 0] - loc[0, 1]).abs().max() > 1e-4
+
+
+def test_gradients_reach_every_decoder_parameter():
+    dec = _decoder(4)
+    f_v = torch.randn(2, 6, 64, requires_grad=True)
+    loc, scale, logits, prob = dec(f_v, torch.randn(2, 2))
+    (loc.square().mean() + scale.mean() + (prob * torch.arange(6.0)).sum()).backward()
+    for name, p in dec.named_parameters():
+        assert p.grad is not None and torch.isfinite(p.grad).all(), name
+        assert p.grad.abs().sum() > 0, name
+    assert torch.isfinite(f_v.grad).all()
