@@ -6,6 +6,11 @@ Commands::
     saml data stats SOURCE:PATH [--profile P] [--split S] [--json OUT]
     saml data plot  SOURCE:PATH [--index I] [--out PNG]
     saml data convert SOURCE:PATH --profile P --out DIR
+    saml train    --data SOURCE:PATH [--data ...] --profile P --epochs E --out RUN_DIR
+                  [--ablation none|no_btp|no_iae|no_csm|no_maml] [--seed S] [--resume]
+    saml evaluate --checkpoint CKPT | --baseline cv|ca|ctrv  --data SOURCE:PATH [--split test] --json OUT
+    saml plot     --checkpoint CKPT --data SOURCE:PATH --out DIR
+    saml ablate   --data SOURCE:PATH --profile P --epochs E --out DIR
 """
 
 from __future__ import annotations
@@ -108,6 +113,104 @@ def add_data_commands(sub: argparse._SubParsersAction) -> None:
     cv.set_defaults(func=cmd_data_convert)
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    from model.training.trainer import TrainConfig, train
+
+    overrides = json.loads(args.model_config) if args.model_config else {}
+    tc = TrainConfig(data=args.data, profile=args.profile, out=args.out, epochs=args.epochs,
+                     batch_size=args.batch_size, seed=args.seed, ablation=args.ablation,
+                     max_steps=args.max_steps, max_minutes=args.max_minutes,
+                     max_train_samples=args.max_train_samples, init_from=args.init_from,
+                     resume=args.resume, progress=not args.quiet, model_overrides=overrides)
+    summary = train(tc)
+    print(f"trained {summary['steps']} steps in {summary['train_seconds']} s -> {args.out}/best.pt")
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from model.training.evaluate import evaluate, format_metrics
+
+    metrics, _, _ = evaluate(args.data, args.split, checkpoint=args.checkpoint, baseline=args.baseline,
+                             profile=args.profile, rank_by=args.rank_by, max_samples=args.max_samples)
+    print(format_metrics(metrics))
+    _write_json(metrics, args.json)
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from model.training.evaluate import plot_forecasts
+
+    idx = [int(i) for i in args.indices.split(",")] if args.indices else None
+    for p in plot_forecasts(args.checkpoint, args.data, args.out, args.split, idx, args.worst, args.max_samples):
+        print(f"wrote {p}")
+    return 0
+
+
+def cmd_ablate(args: argparse.Namespace) -> int:
+    from model.training.ablate import run_ablations
+
+    report = run_ablations(args.data, args.profile, args.epochs, args.out, seed=args.seed,
+                           max_minutes=args.max_minutes, max_train_samples=args.max_train_samples,
+                           test_data=args.test_data)
+    print(report)
+    return 0
+
+
+def add_training_commands(sub: argparse._SubParsersAction) -> None:
+    from model.config import ABLATIONS
+
+    tr = sub.add_parser("train", help="train a SAML checkpoint")
+    tr.add_argument("--data", action="append", required=True, help="SOURCE:PATH (repeatable)")
+    tr.add_argument("--profile", choices=sorted(PROFILES), required=True)
+    tr.add_argument("--epochs", type=int, default=20)
+    tr.add_argument("--out", required=True, help="run folder (last.pt, best.pt, metrics.csv)")
+    tr.add_argument("--ablation", choices=ABLATIONS, default="none")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--batch-size", type=int, help="default: the profile's (256 highway, 32 urban)")
+    tr.add_argument("--max-steps", type=int, help="stop after this many optimiser steps")
+    tr.add_argument("--max-minutes", type=float, help="stop (after checkpointing) past this wall time")
+    tr.add_argument("--max-train-samples", type=int, help="random subset of the training split")
+    tr.add_argument("--init-from", help="start from this checkpoint's weights (fine-tuning)")
+    tr.add_argument("--resume", action="store_true", help="continue from RUN_DIR/last.pt")
+    tr.add_argument("--model-config", help='JSON of SAMLConfig overrides, e.g. \'{"d_model": 32}\'')
+    tr.add_argument("--quiet", action="store_true")
+    tr.set_defaults(func=cmd_train)
+
+    ev = sub.add_parser("evaluate", help="metrics of a checkpoint or a physics baseline (JSON)")
+    who = ev.add_mutually_exclusive_group(required=True)
+    who.add_argument("--checkpoint")
+    who.add_argument("--baseline", choices=["cv", "ca", "ctrv"])
+    ev.add_argument("--data", required=True, help="SOURCE:PATH")
+    ev.add_argument("--split", default="test", choices=["train", "val", "test"])
+    ev.add_argument("--profile", choices=sorted(PROFILES), help="baselines: default highway")
+    ev.add_argument("--rank-by", choices=["minFDE_5", "minADE_5"], default="minFDE_5",
+                    help="worst-case ranking (default minFDE_5, the paper's Table 3 caption)")
+    ev.add_argument("--max-samples", type=int)
+    ev.add_argument("--json", help="write the metrics here")
+    ev.set_defaults(func=cmd_evaluate)
+
+    pl = sub.add_parser("plot", help="PNG forecasts (red most likely, pink others) incl. worst cases")
+    pl.add_argument("--checkpoint", required=True)
+    pl.add_argument("--data", required=True)
+    pl.add_argument("--out", required=True)
+    pl.add_argument("--split", default="test", choices=["train", "val", "test"])
+    pl.add_argument("--indices", help="comma-separated sample indices (default 0)")
+    pl.add_argument("--worst", type=int, default=5, help="also plot this many worst cases")
+    pl.add_argument("--max-samples", type=int)
+    pl.set_defaults(func=cmd_plot)
+
+    ab = sub.add_parser("ablate", help="train + evaluate the full model and the four ablations")
+    ab.add_argument("--data", action="append", required=True)
+    ab.add_argument("--test-data", help="evaluate on this SOURCE:PATH (default: --data's test split)")
+    ab.add_argument("--profile", choices=sorted(PROFILES), required=True)
+    ab.add_argument("--epochs", type=int, default=5)
+    ab.add_argument("--out", required=True)
+    ab.add_argument("--seed", type=int, default=0)
+    ab.add_argument("--max-minutes", type=float, help="per model")
+    ab.add_argument("--max-train-samples", type=int)
+    ab.set_defaults(func=cmd_ablate)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="saml", description="SAML long-tail motion forecasting")
     sub = p.add_subparsers(dest="command", required=True)
@@ -122,6 +225,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(func=cmd_simulate)
 
     add_data_commands(sub)
+    add_training_commands(sub)
     return p
 
 

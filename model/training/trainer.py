@@ -1,0 +1,271 @@
+"""Training loop for SAML: one process, or several under ``torchrun`` (DDP, gloo on CPU).
+
+Before the first step the data-driven parts are set up from the training split
+(``SAML.setup_from_data``: metric normalisation statistics, Tail-Index category percentiles,
+memory initialisation). Then Adam (outer lr ``cfg.lr`` = 5e-4; the MAML inner lr
+``cfg.inner_lr`` = 1e-3 lives inside the model), linear warm-up then cosine decay, gradient
+clipping at ``cfg.grad_clip``, fixed seeds. Every loss term is logged per step to
+``metrics.csv`` (and TensorBoard when installed); ``last.pt`` is written every epoch and
+``best.pt`` whenever the validation minADE improves; ``--resume`` continues from ``last.pt``.
+
+Run directory::
+
+    RUN_DIR/last.pt  best.pt  metrics.csv  val.csv  train_summary.json  [tb/]
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import random
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch.utils.data import ConcatDataset, DataLoader, Dataset, DistributedSampler, Subset
+from tqdm import tqdm
+
+from model.config import SAMLConfig, get_profile
+from model.data.sources import open_dataset
+from model.metrics import compute_metrics, mode_errors
+from model.saml import SAML
+from model.saml.losses import saml_loss
+from model.training.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint, state_manifest
+from model.transforms import collate
+
+LOSS_TERMS = ("total", "task", "reg", "cls", "ti", "meta", "sep", "maml", "kl")
+
+
+@dataclass
+class TrainConfig:
+    """Settings of one training run (the model's hyper-parameters are in ``SAMLConfig``)."""
+
+    data: list[str]
+    profile: str = "highway"
+    out: str = "runs/highway"
+    epochs: int = 20
+    batch_size: int | None = None  # None: the profile's (256 highway, 32 urban)
+    seed: int = 0
+    ablation: str = "none"
+    warmup_steps: int = 100
+    min_lr_ratio: float = 0.05
+    max_steps: int | None = None
+    max_minutes: float | None = None
+    max_train_samples: int | None = None
+    val_max_samples: int | None = 2000
+    setup_batches: int = 20
+    init_from: str | None = None  # fine-tune from this checkpoint's weights
+    resume: bool = False
+    num_workers: int = 0
+    progress: bool = True
+    model_overrides: dict[str, Any] = field(default_factory=dict)
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed % (2 ** 32))
+    torch.manual_seed(seed)
+
+
+def _concat(specs: list[str], profile: str, split: str) -> Dataset:
+    parts = [open_dataset(s, profile, split, progress=False) for s in specs]
+    parts = [p for p in parts if len(p)]
+    if not parts:
+        raise ValueError(f"no {split!r} windows in {specs}")
+    return parts[0] if len(parts) == 1 else ConcatDataset(parts)
+
+
+def _subset(ds: Dataset, n: int | None, seed: int) -> Dataset:
+    if n is None or len(ds) <= n:
+        return ds
+    idx = np.random.default_rng(seed).choice(len(ds), n, replace=False)
+    return Subset(ds, sorted(idx.tolist()))
+
+
+class _Logger:
+    """Per-step CSV of every loss term, plus TensorBoard when it is installed."""
+
+    def __init__(self, run: Path, append: bool) -> None:
+        self.f = open(run / "metrics.csv", "a" if append else "w", newline="")
+        self.w = csv.writer(self.f)
+        if not append:
+            self.w.writerow(["step", "epoch", "lr", *LOSS_TERMS, "seconds"])
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+            self.tb = SummaryWriter(str(run / "tb"))
+        except Exception:  # tensorboard not installed
+            self.tb = None
+
+    def log(self, step: int, epoch: int, lr: float, terms: dict[str, float], seconds: float) -> None:
+        self.w.writerow([step, epoch, f"{lr:.6g}", *(f"{terms[k]:.6g}" for k in LOSS_TERMS), f"{seconds:.2f}"])
+        if self.tb is not None:
+            for k, v in terms.items():
+                self.tb.add_scalar(f"loss/{k}", v, step)
+            self.tb.add_scalar("lr", lr, step)
+
+    def close(self) -> None:
+        self.f.close()
+        if self.tb is not None:
+            self.tb.close()
+
+
+def _dist_info() -> tuple[int, int]:
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world > 1 and not dist.is_initialized():
+        dist.init_process_group("gloo")
+    return (dist.get_rank(), dist.get_world_size()) if world > 1 else (0, 1)
+
+
+@torch.no_grad()
+def predict(net: SAML, ds: Dataset, batch_size: int = 256) -> dict[str, np.ndarray]:
+    """Eval-mode forecasts over ``ds``: loc, prob, ti, category, metrics, fut, fut_mask."""
+    net.eval()
+    keys = ("loc", "prob", "ti", "category", "metrics")
+    out: dict[str, list[np.ndarray]] = {k: [] for k in keys + ("fut", "fut_mask")}
+    for b in DataLoader(ds, batch_size=batch_size, collate_fn=collate):
+        o = net(b)
+        for k in keys:
+            out[k].append(getattr(o, k).float().numpy())
+        out["fut"].append(b.fut.numpy())
+        out["fut_mask"].append(b.fut_mask.numpy())
+    return {k: np.concatenate(v) for k, v in out.items()}
+
+
+def validate(net: SAML, ds: Dataset, dt: float) -> dict[str, Any]:
+    p = predict(net, ds)
+    return compute_metrics(mode_errors(p["loc"], p["prob"], p["fut"], p["fut_mask"]), dt)
+
+
+def _lr_lambda(tc: TrainConfig, total_steps: int):
+    def f(step: int) -> float:
+        if step < tc.warmup_steps:
+            return (step + 1) / tc.warmup_steps
+        prog = min(1.0, (step - tc.warmup_steps) / max(1, total_steps - tc.warmup_steps))
+        return tc.min_lr_ratio + (1 - tc.min_lr_ratio) * 0.5 * (1 + math.cos(math.pi * prog))
+    return f
+
+
+def train(tc: TrainConfig) -> dict[str, Any]:
+    """Train one model; returns the summary written to ``train_summary.json``."""
+    rank, world = _dist_info()
+    profile = get_profile(tc.profile)
+    run = Path(tc.out)
+    run.mkdir(parents=True, exist_ok=True)
+    seed_everything(tc.seed)
+
+    train_ds = _subset(_concat(tc.data, tc.profile, "train"), tc.max_train_samples, tc.seed)
+    try:
+        val_ds = _subset(_concat(tc.data, tc.profile, "val"), tc.val_max_samples, tc.seed + 1)
+    except ValueError:
+        val_ds = None  # sources without a validation split: best.pt tracks the training loss
+    batch_size = tc.batch_size or profile.batch_size
+    batch_size = max(1, min(batch_size, len(train_ds) // world))
+
+    if tc.init_from:
+        loaded = load_checkpoint(tc.init_from, profile=tc.profile)
+        cfg, net = loaded.cfg, loaded.model
+        if tc.ablation != cfg.ablation:
+            raise ValueError(f"--init-from {tc.init_from} is ablation {cfg.ablation!r}, not {tc.ablation!r}")
+    else:
+        cfg = SAMLConfig.for_profile(tc.profile, ablation=tc.ablation, **tc.model_overrides)
+        net = SAML(cfg)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    steps_per_epoch = max(1, len(train_ds) // (batch_size * world))
+    total_steps = tc.max_steps or steps_per_epoch * tc.epochs
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, _lr_lambda(tc, total_steps))
+
+    start_epoch, step, best, history = 0, 0, math.inf, []
+    last_path = run / "last.pt"
+    if tc.resume and last_path.is_file():
+        raw = read_checkpoint(last_path)
+        net.load_state_dict(raw["state_dict"])
+        opt.load_state_dict(raw["optimizer"])
+        sched.load_state_dict(raw["scheduler"])
+        start_epoch, step, best = raw["epoch"] + 1, raw["step"], raw["best"]
+        history = raw["metrics"].get("history", [])
+        torch.set_rng_state(raw["rng"])
+    elif not tc.init_from:
+        setup_loader = DataLoader(train_ds, batch_size=batch_size, shuffle=True, collate_fn=collate,
+                                  generator=torch.Generator().manual_seed(tc.seed))
+        n_setup = net.setup_from_data(setup_loader, max_batches=tc.setup_batches)
+        if rank == 0 and tc.progress:
+            print(f"setup from {n_setup} training windows: normaliser, TI percentiles "
+                  f"{[round(x, 3) for x in net.memory.percentiles.tolist()]}, memory bank")
+
+    model: torch.nn.Module = net
+    if world > 1:
+        model = torch.nn.parallel.DistributedDataParallel(net, find_unused_parameters=True)
+    sampler = DistributedSampler(train_ds, world, rank, shuffle=True, seed=tc.seed, drop_last=True) \
+        if world > 1 else None
+    data_info = {"sources": tc.data, "train_split": "train", "val_split": "val" if val_ds else None,
+                 "num_train": len(train_ds), "num_val": len(val_ds) if val_ds else 0}
+    logger = _Logger(run, append=tc.resume and start_epoch > 0) if rank == 0 else None
+    t0 = time.time()
+    stop = False
+    for epoch in range(start_epoch, tc.epochs):
+        if sampler is not None:
+            sampler.set_epoch(epoch)
+        loader = DataLoader(train_ds, batch_size=batch_size, shuffle=sampler is None, sampler=sampler,
+                            collate_fn=collate, drop_last=True, num_workers=tc.num_workers,
+                            generator=torch.Generator().manual_seed(tc.seed + epoch))
+        net.train()
+        bar = tqdm(loader, desc=f"epoch {epoch + 1}/{tc.epochs}", disable=rank != 0 or not tc.progress,
+                   dynamic_ncols=True)
+        running: dict[str, float] = {}
+        for batch in bar:
+            out = model(batch)
+            terms = saml_loss(out, batch.fut, batch.fut_mask, cfg, num_train=len(train_ds))
+            opt.zero_grad(set_to_none=True)
+            terms.total.backward()
+            torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip)
+            opt.step()
+            sched.step()
+            step += 1
+            vals = {k: float(getattr(terms, k).detach()) for k in LOSS_TERMS}
+            running = {k: 0.9 * running.get(k, v) + 0.1 * v for k, v in vals.items()}
+            if logger:
+                logger.log(step, epoch, sched.get_last_lr()[0], vals, time.time() - t0)
+            bar.set_postfix({k: f"{running[k]:.3f}" for k in ("total", "reg", "cls", "ti", "meta")})
+            if (tc.max_steps and step >= tc.max_steps) or \
+               (tc.max_minutes and time.time() - t0 > 60 * tc.max_minutes):
+                stop = True
+                break
+        if world > 1:  # buffers (memory bank) were updated per rank: take rank 0's
+            for b in net.buffers():
+                dist.broadcast(b, 0)
+        if rank == 0:
+            val = validate(net, val_ds, profile.dt) if val_ds is not None else {}
+            score = val.get("minADE_5", running.get("total", math.inf))
+            history.append({"epoch": epoch + 1, "step": step, "seconds": round(time.time() - t0, 1),
+                            **{k: round(v, 4) for k, v in running.items()},
+                            **{f"val_{k}": val[k] for k in ("minADE_1", "minADE_5", "minFDE_5", "MR_5") if k in val}})
+            if tc.progress:
+                print(json.dumps(history[-1]))
+            extra = {"optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "epoch": epoch,
+                     "step": step, "best": min(best, score), "rng": torch.get_rng_state()}
+            metrics = {"history": history, "val": val}
+            save_checkpoint(last_path, net, cfg, data=data_info, metrics=metrics, extra=extra)
+            if score < best:
+                best = score
+                save_checkpoint(run / "best.pt", net, cfg, data=data_info, metrics=metrics)
+        if stop:
+            break
+    summary = {"run": str(run), "profile": tc.profile, "ablation": tc.ablation, "steps": step,
+               "epochs_done": len(history), "train_seconds": round(time.time() - t0, 1),
+               "best_val_minADE_5": best, "world_size": world, "batch_size": batch_size,
+               "data": data_info, "history": history, "train_config": asdict(tc)}
+    if rank == 0:
+        (run / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if logger:
+        logger.close()
+    if world > 1:  # lets a user (and the DDP test) check that every rank holds the same weights
+        sha = state_manifest(net.state_dict(), cfg.to_dict())["weights_sha256"]
+        (run / f"rank{rank}_weights.sha256").write_text(sha + "\n")
+        dist.barrier()
+    return summary

@@ -1,0 +1,89 @@
+import csv
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from model.training.checkpoint import CheckpointError, load_checkpoint, read_checkpoint
+from model.training.evaluate import evaluate
+from model.training.trainer import TrainConfig, train
+from tests.synthetic import write_synthetic_shards
+
+SMALL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
+
+
+@pytest.fixture(scope="module")
+def shards(tmp_path_factory):
+    return write_synthetic_shards(tmp_path_factory.mktemp("syn") / "sim", n=120)
+
+
+@pytest.fixture(scope="module")
+def run(shards, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    tc = TrainConfig(data=[f"sim:{shards}"], out=str(out), epochs=2, batch_size=16, warmup_steps=2,
+                     progress=False, model_overrides=SMALL)
+    return out, train(tc)
+
+
+def test_training_writes_logs_and_checkpoints(run):
+    out, summary = run
+    assert summary["epochs_done"] == 2 and summary["steps"] == 2 * (84 // 16)
+    rows = list(csv.DictReader(open(out / "metrics.csv")))
+    assert len(rows) == summary["steps"]
+    for term in ("total", "task", "reg", "cls", "ti", "meta", "sep", "maml", "kl"):
+        assert np.isfinite(float(rows[-1][term]))
+    assert (out / "last.pt").is_file() and (out / "best.pt").is_file()
+    raw = read_checkpoint(out / "best.pt")
+    for key in ("state_dict", "config", "profile", "data", "metrics", "normalization", "percentiles",
+                "code_version", "manifest"):
+        assert key in raw
+    assert raw["data"]["num_train"] == 84 and len(raw["percentiles"]) == raw["config"]["num_categories"] - 1
+    assert json.loads((out / "train_summary.json").read_text())["steps"] == summary["steps"]
+
+
+def test_loss_falls(run):
+    out, _ = run
+    rows = list(csv.DictReader(open(out / "metrics.csv")))
+    first = np.mean([float(r["reg"]) for r in rows[:3]])
+    last = np.mean([float(r["reg"]) for r in rows[-3:]])
+    assert last < first
+
+
+def test_checkpoint_refuses_tampering_and_wrong_profile(run, tmp_path):
+    out, _ = run
+    raw = torch.load(out / "best.pt", weights_only=False)
+    key = next(k for k in raw["state_dict"] if k.endswith("weight"))
+    raw["state_dict"][key] = raw["state_dict"][key] + 1e-3
+    torch.save(raw, tmp_path / "bad.pt")
+    with pytest.raises(CheckpointError, match="sha256"):
+        load_checkpoint(tmp_path / "bad.pt")
+    (tmp_path / "trunc.pt").write_bytes((out / "best.pt").read_bytes()[:1000])
+    with pytest.raises(CheckpointError, match="cannot be read"):
+        load_checkpoint(tmp_path / "trunc.pt")
+    with pytest.raises(CheckpointError, match="profile"):
+        load_checkpoint(out / "best.pt", profile="urban")
+
+
+def test_resume_continues_from_last(shards, run, tmp_path):
+    out, summary = run
+    import shutil
+    shutil.copytree(out, tmp_path / "r")
+    tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "r"), epochs=3, batch_size=16,
+                     warmup_steps=2, progress=False, resume=True, model_overrides=SMALL)
+    s2 = train(tc)
+    assert s2["steps"] == summary["steps"] + 84 // 16 and s2["epochs_done"] == 3
+
+
+def test_evaluate_checkpoint_and_baseline_have_spec_keys(run, shards):
+    out, _ = run
+    m, preds, ds = evaluate(f"sim:{shards}", "test", checkpoint=str(out / "best.pt"))
+    b, _, _ = evaluate(f"sim:{shards}", "test", baseline="cv", profile="highway")
+    for res in (m, b):
+        for k in ("minADE_1", "minADE_5", "minADE_10", "minFDE_1", "minFDE_5", "minFDE_10", "MR_5",
+                  "RMSE_1s", "RMSE_2s", "RMSE_3s", "RMSE_4s", "RMSE_5s", "num_samples"):
+            assert np.isfinite(res[k]), k
+        for p in range(1, 6):
+            assert set(res[f"worst_top{p}"]) == {"minADE_5", "minFDE_5"}
+    assert m["num_samples"] == b["num_samples"] == 18
+    assert preds["loc"].shape == (18, 6, 25, 2)
