@@ -11,6 +11,8 @@ Commands::
     saml evaluate --checkpoint CKPT | --baseline cv|ca|ctrv  --data SOURCE:PATH [--split test] --json OUT
     saml plot     --checkpoint CKPT --data SOURCE:PATH --out DIR
     saml ablate   --data SOURCE:PATH --profile P --epochs E --out DIR
+    saml export   --checkpoint CKPT --format onnx|torchscript --out FILE
+    saml bench model --checkpoint CKPT [--json OUT]
 """
 
 from __future__ import annotations
@@ -156,6 +158,40 @@ def cmd_ablate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from model.export.exporter import export
+
+    m = export(args.checkpoint, args.format, args.out)
+    for role, f in m["files"].items():
+        print(f"wrote {f['file']}  ({role}, sha256 {f['sha256'][:12]}…)")
+    print(f"manifest {args.out}.manifest.json (profile {m['profile']['name']}, source sha256 "
+          f"{m['source_checkpoint']['weights_sha256'][:12]}…)")
+    return 0
+
+
+def cmd_bench_model(args: argparse.Namespace) -> int:
+    from model.export.bench import run_bench
+
+    run_bench(args.checkpoint, args.json, runs=args.runs, warmup=args.warmup, threads=args.threads,
+              scene=args.scene, export_dir=args.export_dir)
+    return 0
+
+
+def add_bench_commands(sub: argparse._SubParsersAction) -> argparse._SubParsersAction:
+    bench = sub.add_parser("bench", help="latency and throughput figures")
+    bsub = bench.add_subparsers(dest="bench_command", required=True)
+    bm = bsub.add_parser("model", help="p50/p99 model latency per backend at batch 1, 8, 32")
+    bm.add_argument("--checkpoint", default="models/highway/model.pt")
+    bm.add_argument("--json", help="write the figures here")
+    bm.add_argument("--runs", type=int, default=200)
+    bm.add_argument("--warmup", type=int, default=30)
+    bm.add_argument("--threads", type=int, default=1, help="intra-op threads per backend (default 1)")
+    bm.add_argument("--scene", help="SOURCE:PATH of shards: benchmark its densest test window instead")
+    bm.add_argument("--export-dir", help="reuse/keep the exported files here")
+    bm.set_defaults(func=cmd_bench_model)
+    return bsub
+
+
 def add_training_commands(sub: argparse._SubParsersAction) -> None:
     from model.config import ABLATIONS
 
@@ -199,6 +235,12 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     pl.add_argument("--max-samples", type=int)
     pl.set_defaults(func=cmd_plot)
 
+    ex = sub.add_parser("export", help="export a checkpoint to ONNX or TorchScript (+ manifest)")
+    ex.add_argument("--checkpoint", required=True)
+    ex.add_argument("--format", choices=["onnx", "torchscript"], required=True)
+    ex.add_argument("--out", required=True, help="model.onnx or model.ts (graphs and manifest beside it)")
+    ex.set_defaults(func=cmd_export)
+
     ab = sub.add_parser("ablate", help="train + evaluate the full model and the four ablations")
     ab.add_argument("--data", action="append", required=True)
     ab.add_argument("--test-data", help="evaluate on this SOURCE:PATH (default: --data's test split)")
@@ -226,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_data_commands(sub)
     add_training_commands(sub)
+    add_bench_commands(sub)
     return p
 
 

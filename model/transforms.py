@@ -197,6 +197,44 @@ class Sample:
     scene_id: str
     target_id: str
     labels: dict[str, int] = field(default_factory=dict)
+    lane_index: np.ndarray | None = None  # [L] index into the scene's LaneSegments (-1: padding)
+
+
+@dataclass
+class LaneSegments:
+    """A scene's lanes cut into fixed-size segments in the world frame, once per map.
+
+    Attributes:
+        points: ``[S, P, 2]`` float64 world points (zeros where padded).
+        mask: ``[S, P]`` bool.
+    """
+
+    points: np.ndarray
+    mask: np.ndarray
+
+    @classmethod
+    def of(cls, lanes: list[Lane], profile: Profile) -> "LaneSegments":
+        P = profile.lane_points
+        segs = [seg for lane in lanes for seg in lane_segments(lane.points, profile.lane_spacing, P)]
+        pts = np.zeros((len(segs), P, 2))
+        mask = np.zeros((len(segs), P), dtype=bool)
+        for i, seg in enumerate(segs):
+            pts[i, :seg.shape[0]] = seg
+            mask[i, :seg.shape[0]] = True
+        return cls(pts, mask)
+
+    def __len__(self) -> int:
+        return int(self.points.shape[0])
+
+    def nearest(self, origin: np.ndarray, radius: float, max_lanes: int) -> np.ndarray:
+        """Indices of the ``max_lanes`` segments nearest to ``origin`` (by their closest point)
+        within ``radius``, nearest first."""
+        if len(self) == 0:
+            return np.zeros(0, dtype=np.int64)
+        d = np.hypot(self.points[..., 0] - origin[0], self.points[..., 1] - origin[1])
+        dist = np.where(self.mask, d, np.inf).min(axis=1)
+        order = np.argsort(dist, kind="stable")
+        return order[dist[order] <= radius][:max_lanes]
 
 
 def _agent_features(states: np.ndarray, valid: np.ndarray, origin: np.ndarray,
@@ -248,12 +286,14 @@ def _future_positions(track: AgentTrack, times: np.ndarray) -> tuple[np.ndarray,
 
 
 def build_sample(scene: Scene, target_id: str, profile: Profile,
-                 max_agents: int | None = None, max_lanes: int | None = None) -> Sample:
+                 max_agents: int | None = None, max_lanes: int | None = None,
+                 segments: LaneSegments | None = None) -> Sample:
     """Target-centric padded sample of ``target_id`` in ``scene``.
 
     Neighbours are the agents observed at some history step, nearest (at the current frame, or
-    their last observed step) first, within ``profile.radius``; lanes are cut into segments and
-    the nearest ``max_lanes`` segments within the radius kept.
+    their last observed step) first, within ``profile.radius``; lanes are cut into segments
+    (``LaneSegments``, which callers may compute once per map and pass in) and the nearest
+    ``max_lanes`` segments within the radius kept; ``Sample.lane_index`` says which.
     """
     max_agents = profile.max_agents if max_agents is None else max_agents
     max_lanes = profile.max_lanes if max_lanes is None else max_lanes
@@ -305,29 +345,19 @@ def build_sample(scene: Scene, target_id: str, profile: Profile,
     if f_valid.any():
         fut[f_valid] = to_target_frame(f_xy[f_valid], origin, theta)
 
-    lanes, lane_mask = _lane_tensor(scene.lanes, origin, theta, profile, max_lanes)
+    segments = LaneSegments.of(scene.lanes, profile) if segments is None else segments
+    index = segments.nearest(origin, profile.radius, max_lanes)
+    lanes = np.zeros((max_lanes, profile.lane_points, 2), dtype=np.float32)
+    lane_mask = np.zeros((max_lanes, profile.lane_points), dtype=bool)
+    if index.size:
+        m = segments.mask[index]
+        lanes[:index.size] = np.where(m[..., None], to_target_frame(segments.points[index], origin, theta), 0.0)
+        lane_mask[:index.size] = m
+    lane_index = np.full(max_lanes, -1, dtype=np.int64)
+    lane_index[:index.size] = index
     return Sample(hist.astype(np.float32), mask, atype, size.astype(np.float32), lanes,
                   lane_mask, fut.astype(np.float32), f_valid, origin, theta, scene.t_now,
-                  scene.scene_id, target_id)
-
-
-def _lane_tensor(lanes: list[Lane], origin: np.ndarray, theta: float, profile: Profile,
-                 max_lanes: int) -> tuple[np.ndarray, np.ndarray]:
-    P = profile.lane_points
-    segs = []
-    for lane in lanes:
-        pts = to_target_frame(lane.points, origin, theta)
-        for seg in lane_segments(pts, profile.lane_spacing, P):
-            dist = float(np.min(np.hypot(seg[:, 0], seg[:, 1])))
-            if dist <= profile.radius:
-                segs.append((dist, seg))
-    segs.sort(key=lambda s: s[0])
-    out = np.zeros((max_lanes, P, 2), dtype=np.float32)
-    mask = np.zeros((max_lanes, P), dtype=bool)
-    for i, (_, seg) in enumerate(segs[:max_lanes]):
-        out[i, :seg.shape[0]] = seg
-        mask[i, :seg.shape[0]] = True
-    return out, mask
+                  scene.scene_id, target_id, lane_index=lane_index)
 
 
 def collate(samples: list[Sample]) -> Batch:

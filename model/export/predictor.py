@@ -1,0 +1,409 @@
+"""One ``Predictor`` (scene in, predictions out) over three backends: eager PyTorch, TorchScript
+and ONNX Runtime. REST, gRPC and the benchmarks all call it.
+
+The pipeline per call: ``transforms.build_sample`` per target (its frame, resampled to the
+profile, padded) -> ``collate`` -> backend -> outputs back to the caller's frame (positions and
+absolute future times) with modes sorted by probability.
+
+Laplace scales: the model predicts them along the target frame's axes (along and across the
+target's heading); ``scale_along``/``scale_across`` are those. ``scale_x``/``scale_y`` are the
+world-axis scales of the same per-axis deviations, ``|cos h| s_along + |sin h| s_across`` and
+``|sin h| s_along + |cos h| s_across`` (an axis-aligned bound; exact when h is a multiple of 90°).
+"""
+
+from __future__ import annotations
+
+import time
+import hashlib
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+
+from model.config import Profile, get_profile
+from model.saml.tail_metrics import METRIC_NAMES
+from model.scene import Batch, Lane, Scene
+from model.transforms import LaneSegments, build_sample, collate, from_target_frame, future_times
+
+OUTPUT_NAMES = ("loc", "scale", "prob", "ti", "ti_std", "metrics", "category")
+INPUT_NAMES = ("hist", "hist_mask", "agent_type", "agent_size", "lanes", "lane_mask")
+BACKENDS = ("onnx", "torchscript", "torch")
+
+
+@dataclass
+class ModePrediction:
+    probability: float
+    x: np.ndarray  # [Tf] world frame
+    y: np.ndarray
+    scale_x: np.ndarray
+    scale_y: np.ndarray
+    scale_along: np.ndarray  # [Tf] along the target's heading at t_now
+    scale_across: np.ndarray
+
+
+@dataclass
+class TargetPrediction:
+    agent_id: str
+    t: np.ndarray  # [Tf] absolute future times
+    modes: list[ModePrediction]  # sorted by descending probability
+    tail_index: float
+    tail_index_std: float | None
+    tail_category: int
+    metrics: dict[str, float]
+
+
+@dataclass
+class Timing:
+    """Seconds spent per stage of the last call."""
+
+    preprocess: float = 0.0
+    inference: float = 0.0
+    postprocess: float = 0.0
+
+
+class Backend(Protocol):
+    """What a backend runs: the graphs of ``model.export.graphs`` on numpy inputs."""
+
+    name: str
+
+    def run(self, inputs: dict[str, np.ndarray], mc: bool) -> dict[str, np.ndarray]: ...
+
+    def lane_shapes(self, lanes: np.ndarray, lane_mask: np.ndarray) -> np.ndarray: ...
+
+    def run_cached(self, inputs: dict[str, np.ndarray], lane_shapes: np.ndarray) -> dict[str, np.ndarray]: ...
+
+
+def mc_noise_matrix(samples: int, num_noise: int, seed: int) -> np.ndarray:
+    """The fixed ``[S, num_noise]`` standard normals every backend feeds to the MC graph."""
+    g = torch.Generator().manual_seed(seed)
+    return torch.randn(samples, num_noise, generator=g).numpy()
+
+
+class TorchBackend:
+    """Eager PyTorch on a loaded checkpoint."""
+
+    name = "torch"
+
+    def __init__(self, net: torch.nn.Module, mc_noise: np.ndarray) -> None:
+        self.net = net.eval()
+        self.mc_noise = torch.from_numpy(mc_noise)
+
+    @staticmethod
+    def _t(inputs: dict[str, np.ndarray]) -> list[torch.Tensor]:
+        return [torch.from_numpy(inputs[k]) for k in INPUT_NAMES]
+
+    @torch.inference_mode()
+    def run(self, inputs: dict[str, np.ndarray], mc: bool) -> dict[str, np.ndarray]:
+        out = self.net.forward_tensors(*self._t(inputs), self.mc_noise if mc else None)
+        return {k: v.numpy() for k, v in zip(OUTPUT_NAMES, out)}
+
+    @torch.inference_mode()
+    def lane_shapes(self, lanes: np.ndarray, lane_mask: np.ndarray) -> np.ndarray:
+        return self.net.lane_shapes(torch.from_numpy(lanes), torch.from_numpy(lane_mask)).numpy()
+
+    @torch.inference_mode()
+    def run_cached(self, inputs: dict[str, np.ndarray], lane_shapes: np.ndarray) -> dict[str, np.ndarray]:
+        out = self.net.forward_tensors_cached(*self._t(inputs), torch.from_numpy(lane_shapes))
+        return {k: v.numpy() for k, v in zip(OUTPUT_NAMES, out)}
+
+
+class TorchScriptBackend(TorchBackend):
+    """A ``saml export --format torchscript`` file (methods forward, forward_mc, lane_shapes,
+    forward_cached)."""
+
+    name = "torchscript"
+
+    def __init__(self, path: Path, mc_noise: np.ndarray) -> None:
+        self.module = torch.jit.load(str(path), map_location="cpu").eval()
+        self.mc_noise = torch.from_numpy(mc_noise)
+
+    @torch.inference_mode()
+    def run(self, inputs: dict[str, np.ndarray], mc: bool) -> dict[str, np.ndarray]:
+        t = self._t(inputs)
+        out = self.module.forward_mc(*t, self.mc_noise) if mc else self.module(*t)
+        return {k: v.numpy() for k, v in zip(OUTPUT_NAMES, out)}
+
+    @torch.inference_mode()
+    def lane_shapes(self, lanes: np.ndarray, lane_mask: np.ndarray) -> np.ndarray:
+        return self.module.lane_shapes(torch.from_numpy(lanes), torch.from_numpy(lane_mask)).numpy()
+
+    @torch.inference_mode()
+    def run_cached(self, inputs: dict[str, np.ndarray], lane_shapes: np.ndarray) -> dict[str, np.ndarray]:
+        out = self.module.forward_cached(*self._t(inputs), torch.from_numpy(lane_shapes))
+        return {k: v.numpy() for k, v in zip(OUTPUT_NAMES, out)}
+
+
+@dataclass
+class OrtOptions:
+    """ONNX Runtime session settings (measured by ``saml bench model``)."""
+
+    intra_op_threads: int = 1
+    inter_op_threads: int = 1
+    allow_spinning: bool = True
+    optimization: str = "all"  # all | extended | basic | disabled
+
+
+class OnnxBackend:
+    """The ONNX files of ``saml export --format onnx`` on ONNX Runtime's CPU provider."""
+
+    name = "onnx"
+
+    def __init__(self, files: dict[str, Path], mc_noise: np.ndarray, options: OrtOptions | None = None) -> None:
+        import onnxruntime as ort
+
+        o = options or OrtOptions()
+        so = ort.SessionOptions()
+        so.intra_op_num_threads = o.intra_op_threads
+        so.inter_op_num_threads = o.inter_op_threads
+        so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+        so.graph_optimization_level = {
+            "all": ort.GraphOptimizationLevel.ORT_ENABLE_ALL,
+            "extended": ort.GraphOptimizationLevel.ORT_ENABLE_EXTENDED,
+            "basic": ort.GraphOptimizationLevel.ORT_ENABLE_BASIC,
+            "disabled": ort.GraphOptimizationLevel.ORT_DISABLE_ALL}[o.optimization]
+        so.add_session_config_entry("session.intra_op.allow_spinning", "1" if o.allow_spinning else "0")
+        self.sessions = {role: ort.InferenceSession(str(p), so, providers=["CPUExecutionProvider"])
+                         for role, p in files.items()}
+        # the exporter drops inputs a graph never reads (e.g. lanes in the no_iae ablation)
+        self.input_names = {role: {i.name for i in sess.get_inputs()} for role, sess in self.sessions.items()}
+        self.mc_noise = mc_noise.astype(np.float32)
+
+    def _run(self, role: str, feeds: dict[str, np.ndarray]) -> list[np.ndarray]:
+        names = self.input_names[role]
+        return self.sessions[role].run(None, {k: v for k, v in feeds.items() if k in names})
+
+    def run(self, inputs: dict[str, np.ndarray], mc: bool) -> dict[str, np.ndarray]:
+        feeds = {k: inputs[k] for k in INPUT_NAMES}
+        if mc:
+            feeds["mc_noise"] = self.mc_noise
+        return dict(zip(OUTPUT_NAMES, self._run("mc" if mc else "full", feeds)))
+
+    def lane_shapes(self, lanes: np.ndarray, lane_mask: np.ndarray) -> np.ndarray:
+        return self._run("lane_shapes", {"lanes": lanes, "lane_mask": lane_mask})[0]
+
+    def run_cached(self, inputs: dict[str, np.ndarray], lane_shapes: np.ndarray) -> dict[str, np.ndarray]:
+        feeds = {k: inputs[k] for k in INPUT_NAMES}
+        feeds["lane_shapes"] = lane_shapes
+        return dict(zip(OUTPUT_NAMES, self._run("cached", feeds)))
+
+
+class LaneCache:
+    """Frame-invariant lane shape features per map, keyed by the map's content (LRU).
+
+    A map is the scene's lane list; its key hashes every lane id and point, so a changed map is
+    a new entry. Shapes are computed on segments centred at their own first point, in float64
+    before the float32 cast, so large world coordinates (UTM) lose no precision.
+    """
+
+    def __init__(self, capacity: int = 64) -> None:
+        self.capacity = capacity
+        self._items: "OrderedDict[str, tuple[LaneSegments, np.ndarray]]" = OrderedDict()
+        self.hits = self.misses = 0
+
+    @staticmethod
+    def key(lanes: list[Lane]) -> str:
+        h = hashlib.blake2b(digest_size=16)
+        for lane in lanes:
+            h.update(lane.id.encode())
+            h.update(np.ascontiguousarray(lane.points, dtype=np.float64).tobytes())
+        return h.hexdigest()
+
+    def get(self, lanes: list[Lane], profile: Profile, backend: Backend) -> tuple[LaneSegments, np.ndarray]:
+        k = self.key(lanes)
+        if k in self._items:
+            self.hits += 1
+            self._items.move_to_end(k)
+            return self._items[k]
+        self.misses += 1
+        seg = LaneSegments.of(lanes, profile)
+        if len(seg):
+            centred = np.where(seg.mask[..., None], seg.points - seg.points[:, :1], 0.0)
+            shapes = backend.lane_shapes(centred[None].astype(np.float32), seg.mask[None])[0]
+        else:  # a map without lanes: probe the feature width once
+            probe = backend.lane_shapes(np.zeros((1, 1, profile.lane_points, 2), np.float32),
+                                        np.ones((1, 1, profile.lane_points), bool))
+            shapes = np.zeros((0, probe.shape[-1]), dtype=np.float32)
+        self._items[k] = (seg, shapes)
+        if len(self._items) > self.capacity:
+            self._items.popitem(last=False)
+        return seg, shapes
+
+
+def batch_inputs(batch: Batch) -> dict[str, np.ndarray]:
+    """The backend inputs of a ``Batch`` (float32, bool masks, int64 types)."""
+    return {k: getattr(batch, k).numpy() for k in INPUT_NAMES}
+
+
+@dataclass
+class Predictor:
+    """Forecasts for the targets of a scene with one backend.
+
+    Attributes:
+        backend: the backend that runs the network.
+        profile: the model's profile (input is resampled to it).
+        num_modes: K of the model.
+        info: model name, version, profile, backend, sha256, card.
+        lane_cache: per-map lane shape features, or None to encode lanes on every call.
+    """
+
+    backend: Backend
+    profile: Profile
+    num_modes: int
+    info: dict[str, Any] = field(default_factory=dict)
+    lane_cache: LaneCache | None = field(default_factory=LaneCache)
+    last_timing: Timing = field(default_factory=Timing)
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path, mc_samples: int | None = None,
+                        lane_cache: bool = True) -> "Predictor":
+        """A predictor on a training checkpoint (eager PyTorch backend)."""
+        from model.export.exporter import MC_SEED
+        from model.training.checkpoint import load_checkpoint
+
+        ck = load_checkpoint(path)
+        cfg = ck.cfg
+        info = {"name": "saml", "version": ck.raw.get("code_version", "unknown"), "profile": cfg.profile,
+                "backend": "torch", "sha256": ck.sha256, "ablation": cfg.ablation,
+                "num_modes": cfg.num_modes, "source": str(path),
+                "card": ck.raw.get("card") or {"data": ck.raw.get("data"),
+                                               "metrics": ck.raw.get("metrics", {}).get("val")}}
+        noise = mc_noise_matrix(mc_samples or cfg.btp_mc_samples, ck.model.num_noise, MC_SEED)
+        return cls(TorchBackend(ck.model, noise), get_profile(cfg.profile), cfg.num_modes, info,
+                   LaneCache() if lane_cache else None)
+
+    @classmethod
+    def from_export(cls, path: str | Path, backend: str, mc_samples: int | None = None,
+                    lane_cache: bool = True, ort_options: OrtOptions | None = None) -> "Predictor":
+        """A predictor on a ``saml export`` file (``.onnx`` or TorchScript ``.ts``)."""
+        from model.export.exporter import ExportError, read_manifest
+
+        path = Path(path)
+        m = read_manifest(path)
+        if m["backend_format"] != backend:
+            raise ExportError(f"{path} is a {m['backend_format']} export, not {backend}")
+        noise = mc_noise_matrix(mc_samples or m["mc_samples"], m["num_noise"], m["mc_seed"])
+        if backend == "onnx":
+            impl: Backend = OnnxBackend({r: path.parent / f["file"] for r, f in m["files"].items()},
+                                        noise, ort_options)
+        else:
+            impl = TorchScriptBackend(path, noise)
+        info = {"name": m["name"], "version": m["version"], "profile": m["profile"]["name"],
+                "backend": backend, "sha256": m["source_checkpoint"]["weights_sha256"],
+                "ablation": m["config"]["ablation"], "num_modes": m["num_modes"], "source": str(path),
+                "card": m.get("card", {})}
+        return cls(impl, get_profile(m["profile"]["name"]), m["num_modes"], info,
+                   LaneCache() if lane_cache else None)
+
+    # ---------------------------------------------------------------------------------------
+    def required_history(self) -> float:
+        """Seconds of history a target needs (the profile's, current frame included)."""
+        return self.profile.history_seconds
+
+    def run_batch(self, batch: Batch, mc: bool = False) -> dict[str, np.ndarray]:
+        """Raw backend outputs (target frame) for a collated batch (full path, no cache)."""
+        return self.backend.run(batch_inputs(batch), mc)
+
+    def predict(self, scene: Scene, targets: list[str], num_modes: int | None = None,
+                mc: bool = False) -> list[TargetPrediction]:
+        """Forecast ``targets`` of ``scene`` (world frame in and out).
+
+        With the lane cache on and no Monte Carlo, the scene's lanes are encoded once per map
+        content and only their per-target poses are computed per call.
+        """
+        k = self.num_modes if num_modes is None else num_modes
+        if not 1 <= k <= self.num_modes:
+            raise ValueError(f"num_modes must be in 1..{self.num_modes}, got {k}")
+        if not targets:
+            return []
+        t0 = time.perf_counter()
+        cached = self.lane_cache is not None and not mc
+        segments, shapes = self.lane_cache.get(scene.lanes, self.profile, self.backend) if cached \
+            else (LaneSegments.of(scene.lanes, self.profile), None)
+        samples = [build_sample(scene, tid, self.profile, segments=segments) for tid in targets]
+        batch = collate(samples)
+        inputs = batch_inputs(batch)
+        t1 = time.perf_counter()
+        if cached:
+            out = self.backend.run_cached(inputs, self._gather_shapes(samples, shapes))
+        else:
+            out = self.backend.run(inputs, mc)
+        t2 = time.perf_counter()
+        preds = self._to_world(batch, out, targets, k, mc)
+        self.last_timing = Timing(t1 - t0, t2 - t1, time.perf_counter() - t2)
+        return preds
+
+    def _gather_shapes(self, samples, shapes: np.ndarray) -> np.ndarray:
+        """``[B, L, D]`` cached shape features in each sample's lane order (zeros for padding)."""
+        index = np.stack([s.lane_index for s in samples])  # [B, L]
+        out = np.zeros(index.shape + (shapes.shape[1],), dtype=np.float32)
+        valid = index >= 0
+        if valid.any():
+            out[valid] = shapes[index[valid]]
+        return out
+
+    def warmup(self, iterations: int = 3) -> None:
+        """Run the backend on a synthetic scene so the first real call is not slow."""
+        from model.scene import AgentTrack, Lane
+
+        t = np.arange(0, self.profile.history_seconds + 1e-9, self.profile.dt)
+        scene = Scene("warmup", [AgentTrack("w", "vehicle", t, 10 * t, 0 * t),
+                                 AgentTrack("n", "vehicle", t, 10 * t + 20, 0 * t + 3.5)],
+                      [Lane("l", [[-50.0, 0.0], [150.0, 0.0]])], ["w"], t_now=float(t[-1]))
+        for _ in range(iterations):
+            self.predict(scene, ["w"])
+            self.predict(scene, ["w"], mc=True)
+
+    def _to_world(self, batch: Batch, out: dict[str, np.ndarray], targets: list[str], k: int,
+                  mc: bool) -> list[TargetPrediction]:
+        origin, theta = batch.origin.numpy(), batch.theta.numpy()
+        loc_w = from_target_frame(out["loc"].astype(np.float64), origin, theta)  # [B, K, Tf, 2]
+        c, s = np.abs(np.cos(theta))[:, None, None], np.abs(np.sin(theta))[:, None, None]
+        s_al, s_ac = out["scale"][..., 0], out["scale"][..., 1]
+        sx, sy = c * s_al + s * s_ac, s * s_al + c * s_ac
+        preds = []
+        for b, tid in enumerate(targets):
+            order = np.argsort(-out["prob"][b], kind="stable")[:k]
+            modes = [ModePrediction(float(out["prob"][b, m]), loc_w[b, m, :, 0], loc_w[b, m, :, 1],
+                                    sx[b, m], sy[b, m], s_al[b, m], s_ac[b, m]) for m in order]
+            preds.append(TargetPrediction(
+                agent_id=tid, t=future_times(float(batch.t_now[b]), self.profile), modes=modes,
+                tail_index=float(out["ti"][b]),
+                tail_index_std=float(out["ti_std"][b]) if mc else None,
+                tail_category=int(out["category"][b]),
+                metrics={n: float(v) for n, v in zip(METRIC_NAMES, out["metrics"][b])}))
+        return preds
+
+
+def eligible_targets(scene: Scene, profile: Profile) -> list[str]:
+    """Vehicles observed at ``t_now`` with the profile's whole history (the default targets)."""
+    need = profile.history_seconds - 1e-6
+    out = []
+    for a in scene.agents:
+        if a.type != "vehicle":
+            continue
+        seen = a.t[a.t <= scene.t_now + 1e-6]
+        if seen.size and abs(seen[-1] - scene.t_now) < 1e-6 and scene.t_now - seen[0] >= need:
+            out.append(a.id)
+    return out
+
+
+def load_predictor(path: str | Path, backend: str | None = None, mc_samples: int | None = None,
+                   lane_cache: bool = True, ort_options: OrtOptions | None = None) -> Predictor:
+    """A predictor on a checkpoint (``.pt``: torch backend) or an exported model (``.onnx``:
+    onnx, ``.ts``: torchscript). ``backend`` defaults to the file's kind and must match it."""
+    path = Path(path)
+    kind = {".pt": "torch", ".onnx": "onnx", ".ts": "torchscript"}.get(path.suffix)
+    if kind is None:
+        raise ValueError(f"{path}: expected a .pt checkpoint, a .onnx or a .ts export")
+    backend = backend or kind
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if backend != kind:
+        raise ValueError(f"{path} runs on the {kind} backend, not {backend}"
+                         + (" (export it first: saml export --format onnx|torchscript)" if kind == "torch" else ""))
+    if kind == "torch":
+        return Predictor.from_checkpoint(path, mc_samples, lane_cache)
+    return Predictor.from_export(path, backend, mc_samples, lane_cache, ort_options)

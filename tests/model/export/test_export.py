@@ -1,0 +1,177 @@
+"""Export to ONNX and TorchScript: parity with eager PyTorch through the Predictor, the
+pitfalls seen in other projects, and the manifest checks."""
+
+import numpy as np
+import onnx
+import pytest
+import torch
+
+from model.config import ABLATIONS
+from model.export.exporter import ExportError, export_onnx, export_torchscript, read_manifest
+from model.export.predictor import INPUT_NAMES, Predictor, batch_inputs, load_predictor
+from model.scene import AgentTrack, Lane, Scene
+from model.training.trainer import TrainConfig, train
+from model.transforms import collate
+from tests.synthetic import synthetic_scene, write_synthetic_shards
+
+SMALL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
+POS_TOL, PROB_TOL = 1e-4, 1e-5
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    root = tmp_path_factory.mktemp("export")
+    shards = write_synthetic_shards(root / "sim", n=96)
+    train(TrainConfig(data=[f"sim:{shards}"], out=str(root / "run"), epochs=1, batch_size=16, max_steps=4,
+                      progress=False, model_overrides=SMALL))
+    ckpt = root / "run" / "best.pt"
+    export_onnx(ckpt, root / "m.onnx")
+    export_torchscript(ckpt, root / "m.ts")
+    return root, ckpt
+
+
+@pytest.fixture(scope="module")
+def predictors(trained):
+    root, ckpt = trained
+    return {"torch": load_predictor(ckpt, lane_cache=False),
+            "torchscript": load_predictor(root / "m.ts", lane_cache=False),
+            "onnx": load_predictor(root / "m.onnx", lane_cache=False)}
+
+
+def random_scene(rng, n_agents, n_lanes, seed_id=0):
+    t = np.arange(0, 3.01, 0.1)
+    agents = []
+    for i in range(n_agents):
+        v = rng.uniform(-3, 30, 2)
+        p0 = rng.uniform(-60, 60, 2)
+        curve = rng.normal(0, 0.5, 2)
+        agents.append(AgentTrack(f"a{i}", ["vehicle", "pedestrian", "cyclist"][i % 3] if i else "vehicle",
+                                 t, p0[0] + v[0] * t + curve[0] * t ** 2, p0[1] + v[1] * t + curve[1] * t ** 2))
+    lanes = [Lane(f"l{j}", np.cumsum(rng.uniform(-1, 6, (rng.integers(2, 30), 2)), 0) + rng.uniform(-80, 80, 2))
+             for j in range(n_lanes)]
+    return Scene(f"rand{seed_id}", agents, lanes, [a.id for a in agents if a.type == "vehicle"], t_now=3.0)
+
+
+def scene_cases():
+    rng = np.random.default_rng(0)
+    return {
+        "random": random_scene(rng, 12, 20, 1),
+        "random_no_neighbours": random_scene(rng, 1, 10, 2),
+        "random_no_lanes": random_scene(rng, 8, 0, 3),
+        "alone_no_lanes": random_scene(rng, 1, 0, 4),
+        "synthetic_highway": synthetic_scene(rng, 2),
+    }
+
+
+def compare(a: dict, b: dict):
+    assert np.abs(a["loc"] - b["loc"]).max() <= POS_TOL
+    assert np.abs(a["scale"] - b["scale"]).max() <= POS_TOL
+    for k in ("prob", "ti", "ti_std"):
+        assert np.abs(a[k] - b[k]).max() <= PROB_TOL, k
+    assert np.abs(a["metrics"] - b["metrics"]).max() <= 1e-4 * max(1.0, np.abs(a["metrics"]).max())
+    np.testing.assert_array_equal(a["category"], b["category"])
+
+
+@pytest.mark.parametrize("case", list(scene_cases()))
+@pytest.mark.parametrize("backend", ["torchscript", "onnx"])
+def test_backends_match_eager_at_batch_1_and_more(predictors, case, backend):
+    from model.transforms import build_sample
+    scene = scene_cases()[case]
+    samples = [build_sample(scene, t, predictors["torch"].profile) for t in scene.target_ids]
+    for rows in (samples[:1], samples * 3):  # batch 1 and a larger batch than traced (2)
+        batch = collate(rows)
+        for mc in (False, True):
+            ref = predictors["torch"].run_batch(batch, mc)
+            got = predictors[backend].run_batch(batch, mc)
+            assert all(np.isfinite(v).all() for v in got.values())
+            compare(ref, got)
+            if mc:
+                assert (got["ti_std"] > 0).all()
+
+
+@pytest.mark.parametrize("backend", ["torch", "torchscript", "onnx"])
+def test_lane_cache_matches_full_path_in_world_frame(trained, backend):
+    root, ckpt = trained
+    path = {"torch": ckpt, "torchscript": root / "m.ts", "onnx": root / "m.onnx"}[backend]
+    cached, plain = load_predictor(path), load_predictor(path, lane_cache=False)
+    scene = scene_cases()["random"]
+    for _ in range(2):  # second call hits the cache
+        a = cached.predict(scene, scene.target_ids)
+        b = plain.predict(scene, scene.target_ids)
+        for pa, pb in zip(a, b):
+            assert pa.tail_index == pytest.approx(pb.tail_index, abs=PROB_TOL)
+            for ma, mb in zip(pa.modes, pb.modes):
+                assert ma.probability == pytest.approx(mb.probability, abs=PROB_TOL)
+                np.testing.assert_allclose(ma.x, mb.x, atol=POS_TOL)
+                np.testing.assert_allclose(ma.y, mb.y, atol=POS_TOL)
+    assert cached.lane_cache.hits == 1 and cached.lane_cache.misses == 1
+
+
+def test_world_coordinates_far_from_origin_keep_precision(trained):
+    """UTM-sized coordinates: shift the whole scene by 500 km; forecasts shift with it."""
+    root, _ = trained
+    p = load_predictor(root / "m.onnx")
+    scene = scene_cases()["random"]
+    shift = np.array([512345.0, 4_123_456.0])
+    moved = Scene(scene.scene_id, [AgentTrack(a.id, a.type, a.t, a.x + shift[0], a.y + shift[1]) for a in scene.agents],
+                  [Lane(l.id, l.points + shift) for l in scene.lanes], scene.target_ids, scene.t_now)
+    a, b = p.predict(scene, scene.target_ids[:2]), p.predict(moved, scene.target_ids[:2])
+    for pa, pb in zip(a, b):
+        np.testing.assert_allclose(pb.modes[0].x - shift[0], pa.modes[0].x, atol=1e-3)
+        assert pb.tail_index == pytest.approx(pa.tail_index, abs=1e-4)
+
+
+def test_onnx_graphs_use_only_standard_ops_and_correct_grus(trained):
+    root, _ = trained
+    m = read_manifest(root / "m.onnx")
+    for role, f in m["files"].items():
+        graph = onnx.load(str(root / f["file"])).graph
+        ops = {n.op_type for n in graph.node}
+        assert all(n.domain in ("", "ai.onnx") for n in graph.node), role
+        assert not ops & {"RandomNormal", "RandomNormalLike", "RandomUniform", "RandomUniformLike", "Multinomial", "ATen"}
+        grus = [n for n in graph.node if n.op_type == "GRU"]
+        assert grus, role
+        for n in grus:  # PyTorch's GRU applies the reset gate after the linear map
+            lbr = {a.name: a.i for a in n.attribute}.get("linear_before_reset")
+            assert lbr == 1, (role, n.name)
+        names = {i.name for i in graph.input}
+        assert "hist" in names or "lanes" in names
+
+
+def test_manifest_carries_constants_and_refuses_tampering(trained, tmp_path):
+    root, ckpt = trained
+    m = read_manifest(root / "m.onnx")
+    raw = torch.load(ckpt, weights_only=False)
+    assert m["normalization"]["mean"] == raw["normalization"]["mean"]
+    assert m["percentiles"] == raw["percentiles"] and m["profile"]["name"] == "highway"
+    assert m["source_checkpoint"]["weights_sha256"] == raw["manifest"]["weights_sha256"]
+    embedded = {p.key: p.value for p in onnx.load(str(root / "m.onnx")).metadata_props}
+    assert "saml_manifest" in embedded
+    import shutil
+    for f in root.glob("m.*"):
+        shutil.copy(f, tmp_path / f.name)
+    (tmp_path / "m.cached.onnx").write_bytes(b"broken")
+    with pytest.raises(ExportError, match="sha256"):
+        load_predictor(tmp_path / "m.onnx")
+    (tmp_path / "m.onnx.manifest.json").unlink()
+    with pytest.raises(ExportError, match="manifest"):
+        load_predictor(tmp_path / "m.onnx")
+    with pytest.raises(ValueError, match="onnx backend"):
+        load_predictor(root / "m.onnx", backend="torch")
+
+
+@pytest.mark.parametrize("ablation", [a for a in ABLATIONS if a != "none"])
+def test_every_ablation_exports_and_matches(tmp_path, ablation):
+    shards = write_synthetic_shards(tmp_path / "sim", n=48)
+    train(TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "run"), epochs=1, batch_size=16, max_steps=1,
+                      progress=False, ablation=ablation, model_overrides=SMALL))
+    ckpt = tmp_path / "run" / "best.pt"
+    export_onnx(ckpt, tmp_path / "m.onnx", roles=("full",))
+    ref = Predictor.from_checkpoint(ckpt, lane_cache=False)
+    from model.export.predictor import OnnxBackend, mc_noise_matrix
+    onnx_backend = OnnxBackend({"full": tmp_path / "m.onnx"}, mc_noise_matrix(1, 1, 0))
+    scene = scene_cases()["random"]
+    from model.transforms import build_sample
+    batch = collate([build_sample(scene, t, ref.profile) for t in scene.target_ids])
+    inputs = batch_inputs(batch)
+    compare(ref.backend.run(inputs, False), onnx_backend.run(inputs, False))
