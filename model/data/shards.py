@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 import numpy as np
+import torch
 from torch.utils.data import Dataset
 
 from model.transforms import Sample
@@ -131,11 +132,12 @@ class ShardDataset(Dataset):
         path: shard folder.
         indices: optional subset of global row indices (e.g. a split).
         verify: check every shard's sha256 against the manifest when first opened.
-        cache_shards: open shards kept per process.
+        cache_shards: open shards kept per process (read rows through ``ShardBlockSampler``
+            so that a shuffled epoch does not reload a shard per row).
     """
 
     def __init__(self, path: str | Path, indices: Iterable[int] | None = None,
-                 verify: bool = False, cache_shards: int = 2) -> None:
+                 verify: bool = False, cache_shards: int = 8) -> None:
         self.path = Path(path)
         self.manifest = read_manifest(self.path)
         self.profile = self.manifest["profile"]
@@ -197,3 +199,57 @@ class ShardDataset(Dataset):
                     if r in sel]
             if rows:
                 yield {n: v[rows] for n, v in a.items()}
+
+
+def shard_groups(ds: Dataset) -> list[np.ndarray]:
+    """Dataset indices grouped by the shard that stores them (one group for in-memory data).
+
+    Understands ``ShardDataset``, ``torch.utils.data.Subset`` and ``ConcatDataset`` nesting.
+    """
+    from torch.utils.data import ConcatDataset, Subset
+
+    if isinstance(ds, ShardDataset):
+        shard_of = np.searchsorted(ds._starts, ds.indices, side="right") - 1
+        return [np.flatnonzero(shard_of == k) for k in np.unique(shard_of)]
+    if isinstance(ds, Subset):
+        inner = shard_groups(ds.dataset)
+        pos = {int(j): i for i, j in enumerate(ds.indices)}
+        groups = [np.array([pos[int(j)] for j in g if int(j) in pos], dtype=np.int64) for g in inner]
+        return [g for g in groups if g.size]
+    if isinstance(ds, ConcatDataset):
+        out, offset = [], 0
+        for part, end in zip(ds.datasets, ds.cumulative_sizes):
+            out += [g + offset for g in shard_groups(part)]
+            offset = end
+        return out
+    return [np.arange(len(ds))]
+
+
+class ShardBlockSampler(torch.utils.data.Sampler):
+    """Shuffles shard-aware: each epoch permutes the shards, takes them ``block`` at a time and
+    permutes the rows of each block, so a shard is loaded once per epoch (not once per row) and
+    a batch still mixes ``block`` shards (recordings). Under DDP each rank takes every
+    ``world``-th row of that order, all ranks the same number.
+    """
+
+    def __init__(self, ds: Dataset, seed: int = 0, block: int = 4, rank: int = 0, world: int = 1) -> None:
+        self.groups = shard_groups(ds)
+        self.seed, self.block, self.rank, self.world = seed, block, rank, world
+        self.epoch = 0
+        self.total = sum(len(g) for g in self.groups)
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = epoch
+
+    def __len__(self) -> int:
+        return self.total // self.world
+
+    def __iter__(self):
+        rng = np.random.default_rng((self.seed, self.epoch))
+        order = rng.permutation(len(self.groups))
+        rows = []
+        for b in range(0, len(order), self.block):
+            block = np.concatenate([self.groups[k] for k in order[b:b + self.block]])
+            rows.append(rng.permutation(block))
+        flat = np.concatenate(rows) if rows else np.zeros(0, dtype=np.int64)
+        return iter(flat[self.rank::self.world][:len(self)].tolist())

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 import hashlib
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,7 +58,7 @@ class TargetPrediction:
 
 @dataclass
 class Timing:
-    """Seconds spent per stage of the last call."""
+    """Seconds spent per stage of one ``Predictor.predict`` call."""
 
     preprocess: float = 0.0
     inference: float = 0.0
@@ -201,6 +202,7 @@ class LaneCache:
     def __init__(self, capacity: int = 64) -> None:
         self.capacity = capacity
         self._items: "OrderedDict[str, tuple[LaneSegments, np.ndarray]]" = OrderedDict()
+        self._lock = threading.Lock()  # the service may call from several worker threads
         self.hits = self.misses = 0
 
     @staticmethod
@@ -213,11 +215,12 @@ class LaneCache:
 
     def get(self, lanes: list[Lane], profile: Profile, backend: Backend) -> tuple[LaneSegments, np.ndarray]:
         k = self.key(lanes)
-        if k in self._items:
-            self.hits += 1
-            self._items.move_to_end(k)
-            return self._items[k]
-        self.misses += 1
+        with self._lock:
+            if k in self._items:
+                self.hits += 1
+                self._items.move_to_end(k)
+                return self._items[k]
+            self.misses += 1
         seg = LaneSegments.of(lanes, profile)
         if len(seg):
             centred = np.where(seg.mask[..., None], seg.points - seg.points[:, :1], 0.0)
@@ -226,9 +229,10 @@ class LaneCache:
             probe = backend.lane_shapes(np.zeros((1, 1, profile.lane_points, 2), np.float32),
                                         np.ones((1, 1, profile.lane_points), bool))
             shapes = np.zeros((0, probe.shape[-1]), dtype=np.float32)
-        self._items[k] = (seg, shapes)
-        if len(self._items) > self.capacity:
-            self._items.popitem(last=False)
+        with self._lock:
+            self._items[k] = (seg, shapes)
+            while len(self._items) > self.capacity:
+                self._items.popitem(last=False)
         return seg, shapes
 
 
@@ -254,7 +258,6 @@ class Predictor:
     num_modes: int
     info: dict[str, Any] = field(default_factory=dict)
     lane_cache: LaneCache | None = field(default_factory=LaneCache)
-    last_timing: Timing = field(default_factory=Timing)
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, mc_samples: int | None = None,
@@ -307,8 +310,9 @@ class Predictor:
         return self.backend.run(batch_inputs(batch), mc)
 
     def predict(self, scene: Scene, targets: list[str], num_modes: int | None = None,
-                mc: bool = False) -> list[TargetPrediction]:
-        """Forecast ``targets`` of ``scene`` (world frame in and out).
+                mc: bool = False, timing: Timing | None = None) -> list[TargetPrediction]:
+        """Forecast ``targets`` of ``scene`` (world frame in and out); ``timing``, if given, gets
+        this call's seconds per stage (a per-call object, so concurrent calls don't mix).
 
         With the lane cache on and no Monte Carlo, the scene's lanes are encoded once per map
         content and only their per-target poses are computed per call.
@@ -332,7 +336,8 @@ class Predictor:
             out = self.backend.run(inputs, mc)
         t2 = time.perf_counter()
         preds = self._to_world(batch, out, targets, k, mc)
-        self.last_timing = Timing(t1 - t0, t2 - t1, time.perf_counter() - t2)
+        if timing is not None:
+            timing.preprocess, timing.inference, timing.postprocess = t1 - t0, t2 - t1, time.perf_counter() - t2
         return preds
 
     def _gather_shapes(self, samples, shapes: np.ndarray) -> np.ndarray:

@@ -28,10 +28,11 @@ from typing import Any
 import numpy as np
 import torch
 import torch.distributed as dist
-from torch.utils.data import ConcatDataset, DataLoader, Dataset, DistributedSampler, Subset
+from torch.utils.data import ConcatDataset, DataLoader, Dataset, Subset
 from tqdm import tqdm
 
 from model.config import SAMLConfig, get_profile
+from model.data.shards import ShardBlockSampler
 from model.data.sources import open_dataset
 from model.metrics import compute_metrics, mode_errors
 from model.saml import SAML
@@ -191,8 +192,8 @@ def train(tc: TrainConfig) -> dict[str, Any]:
         history = raw["metrics"].get("history", [])
         torch.set_rng_state(raw["rng"])
     elif not tc.init_from:
-        setup_loader = DataLoader(train_ds, batch_size=batch_size, shuffle=True, collate_fn=collate,
-                                  generator=torch.Generator().manual_seed(tc.seed))
+        setup_loader = DataLoader(train_ds, batch_size=batch_size, collate_fn=collate,
+                                  sampler=ShardBlockSampler(train_ds, seed=tc.seed))
         n_setup = net.setup_from_data(setup_loader, max_batches=tc.setup_batches)
         if rank == 0 and tc.progress:
             print(f"setup from {n_setup} training windows: normaliser, TI percentiles "
@@ -201,19 +202,16 @@ def train(tc: TrainConfig) -> dict[str, Any]:
     model: torch.nn.Module = net
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(net, find_unused_parameters=True)
-    sampler = DistributedSampler(train_ds, world, rank, shuffle=True, seed=tc.seed, drop_last=True) \
-        if world > 1 else None
+    sampler = ShardBlockSampler(train_ds, seed=tc.seed, rank=rank, world=world)
     data_info = {"sources": tc.data, "train_split": "train", "val_split": "val" if val_ds else None,
                  "num_train": len(train_ds), "num_val": len(val_ds) if val_ds else 0}
     logger = _Logger(run, append=tc.resume and start_epoch > 0) if rank == 0 else None
     t0 = time.time()
     stop = False
     for epoch in range(start_epoch, tc.epochs):
-        if sampler is not None:
-            sampler.set_epoch(epoch)
-        loader = DataLoader(train_ds, batch_size=batch_size, shuffle=sampler is None, sampler=sampler,
-                            collate_fn=collate, drop_last=True, num_workers=tc.num_workers,
-                            generator=torch.Generator().manual_seed(tc.seed + epoch))
+        sampler.set_epoch(epoch)
+        loader = DataLoader(train_ds, batch_size=batch_size, sampler=sampler, collate_fn=collate,
+                            drop_last=True, num_workers=tc.num_workers)
         net.train()
         bar = tqdm(loader, desc=f"epoch {epoch + 1}/{tc.epochs}", disable=rank != 0 or not tc.progress,
                    dynamic_ncols=True)

@@ -1,0 +1,1 @@
+"""Generated gRPC code (python -m service.codegen). Do not edit."""

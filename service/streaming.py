@@ -1,0 +1,296 @@
+"""Per-stream track state of ``StreamPredict``: one ring buffer of states per agent.
+
+A stream sends one ``Frame`` (agent states at one timestamp) per sensor frame. Each agent's
+buffer keeps the states of the last ``history_seconds + slack`` seconds of stream time (so its
+length follows the client's rate: 3.8 s at 10 Hz is 39 states for the highway profile), capped
+at ``stream_max_points_per_agent``. An agent not seen for ``stream_evict_after_s`` of stream
+time is evicted; when a frame brings more agents than ``stream_max_agents`` allows, the least
+recently seen agents absent from the frame go first. The Predictor resamples the buffers to the
+profile's step, as it does for a unary request.
+
+A frame that fails validation leaves the state as it was and is answered with an error; the
+stream goes on.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable, NamedTuple
+
+import numpy as np
+from pydantic import ValidationError
+
+from model.config import Profile
+from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
+from service.dataplane import TIME_TOLERANCE_S, DataPlane, Limits, ServiceError, check_lanes
+from service.schemas import (AgentStateIn, FieldError, FrameIn, InvalidRequest, PredictionOut,
+                             errors_from_validation)
+from service.settings import ServiceSettings
+
+log = logging.getLogger("saml.service.streaming")
+
+SKIP_INSUFFICIENT_HISTORY = "insufficient_history"
+SKIP_NOT_IN_FRAME = "not_in_frame"
+SKIP_UNKNOWN_AGENT = "unknown_agent"
+
+
+class State(NamedTuple):
+    t: float
+    x: float
+    y: float
+    vx: float | None
+    vy: float | None
+    heading: float | None
+
+
+class TrackBuffer:
+    """The recent states of one agent (oldest first), at most ``maxlen``."""
+
+    def __init__(self, agent_id: str, agent_type: str, length: float, width: float, maxlen: int) -> None:
+        self.id = agent_id
+        self.type = agent_type
+        self.length = length
+        self.width = width
+        self.states: deque[State] = deque(maxlen=maxlen)
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    @property
+    def last_seen(self) -> float:
+        return self.states[-1].t
+
+    @property
+    def history_seconds(self) -> float:
+        return self.states[-1].t - self.states[0].t if self.states else 0.0
+
+    def append(self, state: State) -> None:
+        self.states.append(state)
+
+    def trim(self, t_min: float) -> None:
+        """Drop states older than ``t_min``."""
+        while self.states and self.states[0].t < t_min:
+            self.states.popleft()
+
+    def track(self) -> AgentTrack:
+        """The buffer as an ``AgentTrack``; velocity and heading only when every state has them
+        (else the Predictor derives them from the positions)."""
+        cols = list(zip(*self.states, strict=True))
+        t, x, y = (np.asarray(c, dtype=np.float64) for c in cols[:3])
+
+        def column(values: tuple) -> np.ndarray | None:
+            return None if any(v is None for v in values) else np.asarray(values, dtype=np.float64)
+
+        vx, vy, heading = column(cols[3]), column(cols[4]), column(cols[5])
+        if vx is None or vy is None:
+            vx = vy = None
+        return AgentTrack(self.id, self.type, t, x, y, vx, vy, heading, self.length, self.width)
+
+
+@dataclass
+class SkippedTargetOut:
+    agent_id: str
+    reason: str
+    history_seconds: float
+    required_seconds: float
+    message: str
+
+
+@dataclass
+class FrameErrorOut:
+    code: str  # INVALID_ARGUMENT, UNAVAILABLE, RESOURCE_EXHAUSTED, INTERNAL
+    message: str
+    fields: list[FieldError] = field(default_factory=list)
+
+
+@dataclass
+class FrameAnswer:
+    """What the server answers to one frame."""
+
+    frame_id: int
+    timestamp: float
+    predictions: list[PredictionOut] = field(default_factory=list)
+    skipped: list[SkippedTargetOut] = field(default_factory=list)
+    tracked_agents: int = 0
+    error: FrameErrorOut | None = None
+
+    @property
+    def outcome(self) -> str:
+        """``rejected``, ``predicted`` or ``skipped`` (the frames counter's label)."""
+        if self.error is not None:
+            return "rejected"
+        return "predicted" if self.predictions else "skipped"
+
+
+GRPC_CODE_OF_SERVICE_ERROR = {"unavailable": "UNAVAILABLE", "overloaded": "RESOURCE_EXHAUSTED",
+                              "internal": "INTERNAL"}
+
+
+class StreamState:
+    """Track buffers and static map of one stream."""
+
+    def __init__(self, profile: Profile, settings: ServiceSettings) -> None:
+        self.profile = profile
+        self.limits = Limits.from_settings(settings)
+        self.max_agents = settings.stream_max_agents
+        self.evict_after_s = settings.stream_evict_after_s
+        self.window_s = profile.history_seconds + settings.stream_history_slack_s
+        self.max_points = settings.stream_max_points_per_agent
+        self.tracks: dict[str, TrackBuffer] = {}
+        self.lanes: list[Lane] = []
+        self.last_timestamp: float | None = None
+        self.last_frame_id: int | None = None
+
+    @property
+    def tracked_agents(self) -> int:
+        return len(self.tracks)
+
+    def max_buffer_length(self) -> int:
+        return max((len(b) for b in self.tracks.values()), default=0)
+
+    # ---- validation -------------------------------------------------------------------------
+    def check(self, frame: FrameIn, max_modes: int) -> list[FieldError]:
+        """What is wrong with ``frame`` given the stream so far (nothing is changed)."""
+        errors: list[FieldError] = []
+        if self.last_timestamp is not None and frame.timestamp <= self.last_timestamp:
+            errors.append(FieldError("timestamp", f"must increase along the stream: {frame.timestamp:.6g} "
+                                                  f"<= {self.last_timestamp:.6g} of frame {self.last_frame_id}"))
+        if len(frame.agents) > self.max_agents:
+            errors.append(FieldError("agents", f"{len(frame.agents)} agents in one frame; the stream "
+                                               f"limit is {self.max_agents}"))
+        first: dict[str, int] = {}
+        for i, a in enumerate(frame.agents):
+            if len(a.id) > self.limits.max_id_length:
+                errors.append(FieldError(f"agents[{i}].id", f"id is {len(a.id)} characters; the limit "
+                                                            f"is {self.limits.max_id_length}"))
+            if a.id in first:
+                errors.append(FieldError(f"agents[{i}].id", f"duplicate agent id {a.id!r} "
+                                                            f"(also agents[{first[a.id]}].id)"))
+            first.setdefault(a.id, i)
+            for name in ("x", "y"):
+                v = getattr(a, name)
+                if abs(v) > self.limits.max_coordinate:
+                    errors.append(FieldError(f"agents[{i}].{name}", f"|{name}| = {abs(v):.6g} m exceeds "
+                                                                    f"the coordinate limit "
+                                                                    f"{self.limits.max_coordinate:.6g} m"))
+        errors += check_lanes(frame.lanes, self.limits)
+        if len(frame.targets) > self.limits.max_targets:
+            errors.append(FieldError("targets", f"{len(frame.targets)} targets; the limit is "
+                                                f"{self.limits.max_targets}"))
+        if len(set(frame.targets)) != len(frame.targets):
+            errors.append(FieldError("targets", "duplicate target ids"))
+        if frame.num_modes is not None and not 1 <= frame.num_modes <= max_modes:
+            errors.append(FieldError("num_modes", f"must be in 1..{max_modes} (the model's K), "
+                                                  f"got {frame.num_modes}"))
+        return errors
+
+    # ---- state update -----------------------------------------------------------------------
+    def ingest(self, frame: FrameIn, max_modes: int) -> None:
+        """Validate ``frame`` and add it to the buffers (evicting stale agents).
+
+        Raises:
+            InvalidRequest: the frame is rejected and the state is unchanged.
+        """
+        errors = self.check(frame, max_modes)
+        if errors:
+            raise InvalidRequest(errors)
+        if frame.lanes:
+            self.lanes = [Lane(lane.id, np.asarray(lane.points, dtype=np.float64)) for lane in frame.lanes]
+        for a in frame.agents:
+            self._buffer_for(a).append(State(frame.timestamp, a.x, a.y, a.vx, a.vy, a.heading))
+        self.last_timestamp = frame.timestamp
+        self.last_frame_id = frame.frame_id
+        self._evict(frame)
+
+    def _buffer_for(self, a: AgentStateIn) -> TrackBuffer:
+        buf = self.tracks.get(a.id)
+        length, width = DEFAULT_SIZE[a.type]
+        length = length if a.length is None else a.length
+        width = width if a.width is None else a.width
+        if buf is None or buf.type != a.type:  # a re-classified agent starts a new track
+            buf = TrackBuffer(a.id, a.type, length, width, self.max_points)
+            self.tracks[a.id] = buf
+        else:
+            buf.length, buf.width = length, width
+        return buf
+
+    def _evict(self, frame: FrameIn) -> None:
+        now = frame.timestamp
+        for agent_id in list(self.tracks):
+            buf = self.tracks[agent_id]
+            buf.trim(now - self.window_s)
+            if not buf.states or now - buf.last_seen > self.evict_after_s + TIME_TOLERANCE_S:
+                del self.tracks[agent_id]
+        if len(self.tracks) > self.max_agents:
+            in_frame = {a.id for a in frame.agents}
+            absent = sorted((b.last_seen, agent_id) for agent_id, b in self.tracks.items()
+                            if agent_id not in in_frame)
+            for _, agent_id in absent[:len(self.tracks) - self.max_agents]:
+                del self.tracks[agent_id]
+
+    # ---- what to predict --------------------------------------------------------------------
+    def scene(self, frame: FrameIn) -> tuple[Scene, list[str], list[SkippedTargetOut]]:
+        """The stream's scene at ``frame``'s time, the targets with enough history and the
+        targets skipped (with the reason)."""
+        need = self.profile.history_seconds
+        in_frame = {a.id for a in frame.agents}
+        candidates = frame.targets or [a.id for a in frame.agents if a.type == "vehicle"]
+        targets, skipped = [], []
+        for tid in candidates:
+            buf = self.tracks.get(tid)
+            if buf is None:
+                skipped.append(SkippedTargetOut(tid, SKIP_UNKNOWN_AGENT, 0.0, need,
+                                                f"agent {tid!r} is not tracked by this stream"))
+            elif tid not in in_frame:
+                skipped.append(SkippedTargetOut(tid, SKIP_NOT_IN_FRAME, buf.history_seconds, need,
+                                                f"agent {tid!r} is not in frame {frame.frame_id}"))
+            elif buf.history_seconds < need - TIME_TOLERANCE_S:
+                skipped.append(SkippedTargetOut(
+                    tid, SKIP_INSUFFICIENT_HISTORY, buf.history_seconds, need,
+                    f"agent {tid!r} has {buf.history_seconds:.3f} s of history; the {self.profile.name} "
+                    f"profile needs {need:.3f} s"))
+            else:
+                targets.append(tid)
+        agents = [buf.track() for buf in self.tracks.values()]
+        scene = Scene(f"stream/frame-{frame.frame_id}", agents, list(self.lanes), targets,
+                      t_now=frame.timestamp, source="stream")
+        return scene, targets, skipped
+
+
+def process_frame(state: StreamState, parse: Callable[[], FrameIn], dataplane: DataPlane,
+                  frame_id: int, timestamp: float) -> FrameAnswer:
+    """Parse, ingest and forecast one frame (blocking; runs in the inference pool).
+
+    Never raises for bad input or predictor failures: they become ``FrameAnswer.error``.
+    """
+    try:
+        frame = parse()
+    except ValidationError as e:
+        fields = errors_from_validation(e)
+        return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
+                           error=FrameErrorOut("INVALID_ARGUMENT", _summary(fields), fields))
+    try:
+        predictor = dataplane.require_predictor()
+        state.ingest(frame, predictor.num_modes)
+        scene, targets, skipped = state.scene(frame)
+        mc = dataplane.settings.mc if frame.mc is None else frame.mc
+        preds = dataplane.run(scene, targets, frame.num_modes, mc)
+        for s in skipped:
+            dataplane.metrics.skipped_targets.labels(s.reason).inc()
+        return FrameAnswer(frame.frame_id, frame.timestamp, preds, skipped, state.tracked_agents)
+    except InvalidRequest as e:
+        return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
+                           error=FrameErrorOut("INVALID_ARGUMENT", _summary(e.errors), e.errors))
+    except ServiceError as e:
+        return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
+                           error=FrameErrorOut(GRPC_CODE_OF_SERVICE_ERROR.get(e.code, "INTERNAL"), str(e)))
+    except Exception as e:  # noqa: BLE001 - a bug must answer the frame, not end the stream
+        log.exception("stream frame %d failed", frame_id)
+        return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
+                           error=FrameErrorOut("INTERNAL", f"internal error: {type(e).__name__}: {e}"))
+
+
+def _summary(errors: list[FieldError]) -> str:
+    return "invalid frame: " + "; ".join(f"{e.field}: {e.message}" for e in errors)
