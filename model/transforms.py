@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 import torch
@@ -46,15 +47,28 @@ VELOCITY_HALF_WINDOW_S = 0.2  # 5 samples at 10 Hz, 3 at 5 Hz
 HEADING_HALF_WINDOW_S = 0.3  # 7 samples at 10 Hz, 3 at 5 Hz
 
 
+@lru_cache(maxsize=32)
+def _savgol_derivative_rows(width: int) -> np.ndarray:
+    """``[width, width]``: row j holds the weights giving the first derivative, at sample j of a
+    window of ``width`` unit-spaced samples, of the least-squares quadratic through them."""
+    tau = np.arange(width, dtype=np.float64)
+    rows = []
+    for j in range(width):
+        v = np.stack([np.ones(width), tau - j, (tau - j) ** 2], -1)  # [width, 3]
+        rows.append(np.linalg.pinv(v)[1])
+    return np.stack(rows)
+
+
 def local_quadratic_velocity(t: np.ndarray, x: np.ndarray, y: np.ndarray,
                              half_window_s: float = VELOCITY_HALF_WINDOW_S) -> tuple[np.ndarray, np.ndarray]:
     """Velocity from a least-squares quadratic fitted to the positions in a window of
     ``2 h + 1`` samples centred on each one, ``h`` samples spanning ``half_window_s`` (shifted
     inside the track at the ends, so the last sample's window holds only the past).
 
-    A Savitzky-Golay derivative for irregular times: noise is averaged over the window, yet the
-    estimate is exact for constant acceleration, also at the last sample (a moving average
-    there would lag by half its width).
+    A Savitzky-Golay derivative: noise is averaged over the window, yet the estimate is exact for
+    constant acceleration, also at the last sample (a moving average there would lag by half
+    its width). Uniformly sampled tracks use the fixed filter weights (fast path); irregular
+    times solve each window's normal equations.
     """
     n = t.shape[0]
     if n < 3:
@@ -63,14 +77,18 @@ def local_quadratic_velocity(t: np.ndarray, x: np.ndarray, y: np.ndarray,
     width = min(2 * half_window + 1, n)
     start = np.clip(np.arange(n) - half_window, 0, n - width)  # shifted, not shrunk, at the ends
     idx = start[:, None] + np.arange(width)[None, :]
-    valid = np.ones_like(idx, dtype=bool)
-    tau = np.where(valid, t[idx] - t[:, None], 0.0)
+    steps = np.diff(t)
+    xy = np.stack([x, y], -1)
+    if np.allclose(steps, steps[0], rtol=1e-3, atol=1e-6):
+        rows = _savgol_derivative_rows(width)[np.arange(n) - start]  # [n, width]
+        d = np.einsum("nw,nwk->nk", rows, xy[idx]) / steps[0]
+        return d[:, 0], d[:, 1]
+    tau = t[idx] - t[:, None]
     scale = np.maximum(np.abs(tau).max(axis=1, keepdims=True), 1e-9)
     tau = tau / scale  # conditioning
-    w = valid.astype(np.float64)
-    powers = np.stack([np.ones_like(tau), tau, tau ** 2], -1) * w[..., None]  # [n, W, 3]
+    powers = np.stack([np.ones_like(tau), tau, tau ** 2], -1)  # [n, W, 3]
     ata = np.einsum("nwi,nwj->nij", powers, powers)
-    rhs = np.einsum("nwi,nwk->nik", powers, np.stack([x[idx], y[idx]], -1))  # [n, 3, 2]
+    rhs = np.einsum("nwi,nwk->nik", powers, xy[idx])  # [n, 3, 2]
     coef = np.linalg.solve(ata + 1e-12 * np.eye(3), rhs)
     return coef[:, 1, 0] / scale[:, 0], coef[:, 1, 1] / scale[:, 0]
 
