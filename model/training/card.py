@@ -14,7 +14,7 @@ from typing import Any
 
 import torch
 
-from model.training.checkpoint import read_checkpoint, state_manifest
+from model.training.checkpoint import load_checkpoint, read_checkpoint, state_manifest
 from model.training.evaluate import evaluate
 
 KEYS = ("minADE_1", "minADE_5", "minFDE_1", "minFDE_5", "MR_5", "RMSE_1s", "RMSE_3s", "RMSE_5s", "RMSE_6s")
@@ -31,7 +31,7 @@ def build_card(ckpt: str | Path, data: str, summary: dict[str, Any] | None, data
     return {
         "name": "saml", "profile": raw["config"]["profile"], "ablation": raw["config"]["ablation"],
         "code_version": raw["code_version"], "weights_sha256": raw["manifest"]["weights_sha256"],
-        "parameters": int(sum(v.numel() for k, v in raw["state_dict"].items() if "." in k)),
+        "parameters": load_checkpoint(ckpt).model.parameter_count(),
         "data": {"source": data, "num_train": raw["data"].get("num_train"), "num_val": raw["data"].get("num_val"),
                  "num_test": model["num_samples"],
                  "seed": (datacard or {}).get("seed"), "windows": (datacard or {}).get("counts")},

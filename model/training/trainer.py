@@ -171,8 +171,14 @@ def train(tc: TrainConfig) -> dict[str, Any]:
     if tc.init_from:
         loaded = load_checkpoint(tc.init_from, profile=tc.profile)
         cfg, net = loaded.cfg, loaded.model
-        if tc.ablation != cfg.ablation:
-            raise ValueError(f"--init-from {tc.init_from} is ablation {cfg.ablation!r}, not {tc.ablation!r}")
+        if tc.ablation != cfg.ablation:  # e.g. fine-tune a full model's weights without the CSM
+            cfg = cfg.replace(ablation=tc.ablation)
+            net = SAML(cfg)
+            try:
+                net.load_state_dict(loaded.model.state_dict(), strict=True)
+            except RuntimeError as e:
+                raise ValueError(f"--init-from {tc.init_from} ({loaded.cfg.ablation}) has no weights for "
+                                 f"ablation {tc.ablation!r}: {str(e)[:200]}") from None
     else:
         cfg = SAMLConfig.for_profile(tc.profile, ablation=tc.ablation, **tc.model_overrides)
         net = SAML(cfg)
