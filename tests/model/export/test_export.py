@@ -175,3 +175,25 @@ def test_every_ablation_exports_and_matches(tmp_path, ablation):
     batch = collate([build_sample(scene, t, ref.profile) for t in scene.target_ids])
     inputs = batch_inputs(batch)
     compare(ref.backend.run(inputs, False), onnx_backend.run(inputs, False))
+
+
+@pytest.fixture(scope="module")
+def sumo_windows(tmp_path_factory):
+    """Real SUMO highway windows (a small set: 2 runs)."""
+    pytest.importorskip("libsumo")
+    from model.data.sim import simulate
+    from model.data.sim.settings import SimConfig
+    from model.data.shards import ShardDataset
+
+    out = tmp_path_factory.mktemp("sumo") / "sim"
+    simulate("highway", 24, 11, out, workers=1, progress=False, config=SimConfig.for_profile("highway", min_runs=2))
+    ds = ShardDataset(out)
+    return [ds[i] for i in range(len(ds))]
+
+
+@pytest.mark.parametrize("backend", ["torchscript", "onnx"])
+def test_backends_match_eager_on_simulated_windows(predictors, sumo_windows, backend):
+    assert len(sumo_windows) >= 16
+    for rows in (sumo_windows[:1], sumo_windows[:16]):
+        batch = collate(rows)
+        compare(predictors["torch"].run_batch(batch), predictors[backend].run_batch(batch))
