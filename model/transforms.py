@@ -59,6 +59,25 @@ def _savgol_derivative_rows(width: int) -> np.ndarray:
     return np.stack(rows)
 
 
+def _derivative_weights(t: np.ndarray, half_window_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Window indices ``[n, W]`` and weights ``[n, W]`` whose dot product with the samples in
+    each window is the first derivative, at that sample, of the least-squares quadratic."""
+    n = t.shape[0]
+    half_window = _half_window(t, half_window_s)
+    width = min(2 * half_window + 1, n)
+    start = np.clip(np.arange(n) - half_window, 0, n - width)  # shifted, not shrunk, at the ends
+    idx = start[:, None] + np.arange(width)[None, :]
+    steps = np.diff(t)
+    if np.allclose(steps, steps[0], rtol=1e-3, atol=1e-6):
+        return idx, _savgol_derivative_rows(width)[np.arange(n) - start] / steps[0]
+    tau = t[idx] - t[:, None]
+    scale = np.maximum(np.abs(tau).max(axis=1, keepdims=True), 1e-9)
+    powers = np.stack([np.ones_like(tau), tau / scale, (tau / scale) ** 2], -1)  # [n, W, 3]
+    ata = np.einsum("nwi,nwj->nij", powers, powers) + 1e-12 * np.eye(3)
+    rows = np.linalg.solve(ata, powers.transpose(0, 2, 1))  # [n, 3, W]
+    return idx, rows[:, 1] / scale
+
+
 def local_quadratic_velocity(t: np.ndarray, x: np.ndarray, y: np.ndarray,
                              half_window_s: float = VELOCITY_HALF_WINDOW_S) -> tuple[np.ndarray, np.ndarray]:
     """Velocity from a least-squares quadratic fitted to the positions in a window of
@@ -67,54 +86,35 @@ def local_quadratic_velocity(t: np.ndarray, x: np.ndarray, y: np.ndarray,
 
     A Savitzky-Golay derivative: noise is averaged over the window, yet the estimate is exact for
     constant acceleration, also at the last sample (a moving average there would lag by half
-    its width). Uniformly sampled tracks use the fixed filter weights (fast path); irregular
-    times solve each window's normal equations.
+    its width). ``x``, ``y`` may be ``[n]`` or ``[G, n]`` (G agents sharing the times ``t``).
     """
     n = t.shape[0]
     if n < 3:
-        return finite_difference(t, x, 1), finite_difference(t, y, 1)
-    half_window = _half_window(t, half_window_s)
-    width = min(2 * half_window + 1, n)
-    start = np.clip(np.arange(n) - half_window, 0, n - width)  # shifted, not shrunk, at the ends
-    idx = start[:, None] + np.arange(width)[None, :]
-    steps = np.diff(t)
-    xy = np.stack([x, y], -1)
-    if np.allclose(steps, steps[0], rtol=1e-3, atol=1e-6):
-        rows = _savgol_derivative_rows(width)[np.arange(n) - start]  # [n, width]
-        d = np.einsum("nw,nwk->nk", rows, xy[idx]) / steps[0]
-        return d[:, 0], d[:, 1]
-    tau = t[idx] - t[:, None]
-    scale = np.maximum(np.abs(tau).max(axis=1, keepdims=True), 1e-9)
-    tau = tau / scale  # conditioning
-    powers = np.stack([np.ones_like(tau), tau, tau ** 2], -1)  # [n, W, 3]
-    ata = np.einsum("nwi,nwj->nij", powers, powers)
-    rhs = np.einsum("nwi,nwk->nik", powers, xy[idx])  # [n, 3, 2]
-    coef = np.linalg.solve(ata + 1e-12 * np.eye(3), rhs)
-    return coef[:, 1, 0] / scale[:, 0], coef[:, 1, 1] / scale[:, 0]
+        return finite_difference(t, x.T, 1).T, finite_difference(t, y.T, 1).T
+    idx, w = _derivative_weights(t, half_window_s)
+    return (x[..., idx] * w).sum(-1), (y[..., idx] * w).sum(-1)
 
 
 def heading_from_positions(t: np.ndarray, x: np.ndarray, y: np.ndarray,
                            half_window_s: float = HEADING_HALF_WINDOW_S,
                            fallback: float = 0.0) -> np.ndarray:
-    """Heading (rad) from the direction of motion, via ``local_quadratic_velocity``.
+    """Heading (rad) from the direction of motion, via ``local_quadratic_velocity``; ``x``, ``y``
+    ``[n]`` or ``[G, n]``.
 
     Steps slower than ``MIN_SPEED_FOR_HEADING`` hold the last moving heading (or the first
     later one, or ``fallback`` if the agent never moves).
     """
     n = t.shape[0]
     if n < 2:
-        return np.full(n, fallback)
+        return np.full(np.shape(x), fallback, dtype=np.float64)
     vx, vy = local_quadratic_velocity(t, x, y, half_window_s)
-    speed = np.hypot(vx, vy)
     h = np.arctan2(vy, vx)
-    moving = speed >= MIN_SPEED_FOR_HEADING
-    if not moving.any():
-        return np.full(n, fallback)
-    idx = np.where(moving, np.arange(n), -1)
-    idx = np.maximum.accumulate(idx)
-    first = int(np.argmax(moving))
-    idx[idx < 0] = first
-    return h[idx]
+    moving = np.hypot(vx, vy) >= MIN_SPEED_FOR_HEADING
+    idx = np.maximum.accumulate(np.where(moving, np.arange(n), -1), axis=-1)
+    first = np.argmax(moving, axis=-1)
+    idx = np.where(idx < 0, np.expand_dims(first, -1), idx)
+    held = np.take_along_axis(h, idx, axis=-1)
+    return np.where(moving.any(axis=-1, keepdims=True), held, fallback)
 
 
 def derive_kinematics(track: AgentTrack) -> AgentTrack:
@@ -147,6 +147,51 @@ def resample_track(track: AgentTrack, times: np.ndarray) -> tuple[np.ndarray, np
         out[valid, j] = np.interp(tv, t, v) if t.shape[0] > 1 else v[0]
     out[valid, 4] = wrap_angle(out[valid, 4])
     return out, valid
+
+
+def history_states(agents: list[AgentTrack], t_now: float, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every agent's observed kinematics on ``times``: what ``derive_kinematics`` of its
+    ``observed_part`` then ``resample_track`` give one agent at a time, vectorised over the
+    agents that share their time stamps (usually all of a scene: one sensor's frames).
+
+    Returns:
+        states ``[N, T, 5]`` (x, y, vx, vy, heading; NaN where not observed), valid ``[N, T]``.
+    """
+    N, T = len(agents), times.shape[0]
+    states = np.full((N, T, 5), np.nan)
+    valid = np.zeros((N, T), dtype=bool)
+    groups: dict[tuple, list[tuple[int, AgentTrack]]] = {}
+    for i, a in enumerate(agents):
+        past = observed_part(a, t_now)
+        if past is not None:
+            key = (past.t.tobytes(), past.vx is None or past.vy is None, past.heading is None)
+            groups.setdefault(key, []).append((i, past))
+    for (_, no_v, no_h), members in groups.items():
+        rows = np.array([i for i, _ in members])
+        t = members[0][1].t
+        ok = (times >= t[0] - 1e-3) & (times <= t[-1] + 1e-3)
+        if not ok.any():
+            continue
+        x = np.stack([p.x for _, p in members])
+        y = np.stack([p.y for _, p in members])
+        if no_v:
+            vx, vy = local_quadratic_velocity(t, x, y)
+        else:
+            vx, vy = np.stack([p.vx for _, p in members]), np.stack([p.vy for _, p in members])
+        h = heading_from_positions(t, x, y) if no_h else np.stack([p.heading for _, p in members])
+        channels = np.stack([x, y, vx, vy, np.unwrap(h, axis=-1)], -1)  # [G, n, 5]
+        if t.shape[0] == 1:
+            sampled = np.repeat(channels, int(ok.sum()), axis=1)
+        else:
+            tv = np.clip(times[ok], t[0], t[-1])
+            j = np.clip(np.searchsorted(t, tv, side="right") - 1, 0, t.shape[0] - 2)
+            w = ((tv - t[j]) / (t[j + 1] - t[j]))[None, :, None]
+            sampled = channels[:, j] * (1 - w) + channels[:, j + 1] * w
+        sampled[..., 4] = wrap_angle(sampled[..., 4])
+        cols = np.flatnonzero(ok)
+        states[rows[:, None], cols[None, :]] = sampled
+        valid[rows[:, None], cols[None, :]] = True
+    return states, valid
 
 
 def to_target_frame(xy: np.ndarray, origin: np.ndarray, theta: float) -> np.ndarray:
@@ -317,41 +362,30 @@ def build_sample(scene: Scene, target_id: str, profile: Profile,
     max_lanes = profile.max_lanes if max_lanes is None else max_lanes
     th, tf = history_times(scene.t_now, profile), future_times(scene.t_now, profile)
     full_target = scene.agent(target_id)
-    past = observed_part(full_target, scene.t_now)
-    if past is None:
-        raise ValueError(f"scene {scene.scene_id!r}: target {target_id!r} is not observed at "
-                         f"t_now={scene.t_now:.3f}")
-    target = derive_kinematics(past)
-    t_states, t_valid = resample_track(target, th)
+    all_states, all_valid = history_states(scene.agents, scene.t_now, th)
+    k = next(i for i, a in enumerate(scene.agents) if a.id == target_id)
+    t_states, t_valid = all_states[k], all_valid[k]
     if not t_valid[-1]:
         raise ValueError(f"scene {scene.scene_id!r}: target {target_id!r} is not observed at "
                          f"t_now={scene.t_now:.3f}")
     origin = t_states[-1, 0:2].copy()
     theta = float(t_states[-1, 4])
 
-    neighbours = []
-    for a in scene.agents:
-        if a.id == target_id:
-            continue
-        a = observed_part(a, scene.t_now)
-        if a is None:
-            continue
-        st, va = resample_track(derive_kinematics(a), th)
-        if not va.any():
-            continue
-        last = st[np.where(va)[0][-1], 0:2]
-        dist = float(np.hypot(*(last - origin)))
-        if dist <= profile.radius:
-            neighbours.append((dist, a, st, va))
-    neighbours.sort(key=lambda n: n[0])
-    neighbours = neighbours[:max_agents]
+    # neighbours: observed at some history step, nearest (at their last observed step) first
+    candidate = all_valid.any(axis=1)
+    candidate[k] = False
+    last = all_valid.shape[1] - 1 - np.argmax(all_valid[:, ::-1], axis=1)
+    last_xy = all_states[np.arange(len(scene.agents)), last, 0:2]
+    dist = np.hypot(last_xy[:, 0] - origin[0], last_xy[:, 1] - origin[1])
+    near = np.flatnonzero(candidate & (dist <= profile.radius))
+    near = near[np.argsort(dist[near], kind="stable")][:max_agents]
+    rows = [(full_target, t_states, t_valid)] + [(scene.agents[i], all_states[i], all_valid[i]) for i in near]
 
     A, T = 1 + max_agents, profile.history_steps
     hist = np.zeros((A, T, 6))
     mask = np.zeros((A, T), dtype=bool)
     atype = np.full(A, AGENT_TYPE_INDEX["unknown"], dtype=np.int64)
     size = np.zeros((A, 2))
-    rows = [(target, t_states, t_valid)] + [(a, st, va) for _, a, st, va in neighbours]
     for i, (a, st, va) in enumerate(rows):
         hist[i] = _agent_features(st, va, origin, theta)
         mask[i] = va

@@ -171,8 +171,10 @@ def train(tc: TrainConfig) -> dict[str, Any]:
     if tc.init_from:
         loaded = load_checkpoint(tc.init_from, profile=tc.profile)
         cfg, net = loaded.cfg, loaded.model
-        if tc.ablation != cfg.ablation:  # e.g. fine-tune a full model's weights without the CSM
-            cfg = cfg.replace(ablation=tc.ablation)
+        if tc.ablation != cfg.ablation or tc.model_overrides:
+            # e.g. fine-tune a full model's weights without the CSM, or with other loss weights;
+            # overrides that change the architecture fail the strict load below
+            cfg = cfg.replace(ablation=tc.ablation, **tc.model_overrides)
             net = SAML(cfg)
             try:
                 net.load_state_dict(loaded.model.state_dict(), strict=True)

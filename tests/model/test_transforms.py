@@ -4,7 +4,7 @@ import torch
 
 from model.config import get_profile
 from model.scene import AgentTrack, Lane, Scene
-from model.transforms import (build_sample, collate, derive_kinematics, from_target_frame,
+from model.transforms import (build_sample, collate, derive_kinematics, from_target_frame, history_times, observed_part,
                               heading_from_positions, lane_segments, resample_track,
                               to_target_frame, wrap_angle)
 
@@ -155,3 +155,26 @@ def test_inputs_never_see_the_future():
     b = build_sample(sc, "t", HW)
     np.testing.assert_array_equal(a.hist, b.hist)
     assert not np.allclose(a.fut, b.fut)
+
+
+def test_vectorised_history_states_equal_the_per_agent_path():
+    from model.transforms import history_states
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 4.01, 0.1)
+    agents = [AgentTrack(f"a{i}", "vehicle", t, 10 * t + rng.normal(0, 0.05, t.size) + i,
+                         0.3 * t ** 2 + rng.normal(0, 0.05, t.size)) for i in range(4)]
+    t_irregular = np.sort(rng.uniform(0.5, 4.0, 30))
+    agents.append(AgentTrack("irr", "cyclist", t_irregular, 4 * t_irregular, np.sin(t_irregular)))
+    agents.append(AgentTrack("rec", "vehicle", t, 5 * t, 0 * t, vx=np.full(t.size, 5.0), vy=0 * t,
+                             heading=np.full(t.size, 0.2)))
+    agents.append(AgentTrack("late", "vehicle", t + 10, t, t))  # not observed yet
+    times = history_times(3.0, HW)
+    states, valid = history_states(agents, 3.0, times)
+    for i, a in enumerate(agents):
+        past = observed_part(a, 3.0)
+        if past is None:
+            assert not valid[i].any()
+            continue
+        ref, ref_valid = resample_track(derive_kinematics(past), times)
+        np.testing.assert_array_equal(valid[i], ref_valid)
+        np.testing.assert_allclose(states[i][ref_valid], ref[ref_valid], atol=1e-9)
