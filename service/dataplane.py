@@ -81,11 +81,12 @@ class Limits:
     max_targets: int = 64
     max_coordinate: float = 1e7
     max_id_length: int = 128
+    max_speed: float = 200.0
 
     @classmethod
     def from_settings(cls, s: ServiceSettings) -> "Limits":
         return cls(s.max_agents, s.max_lanes, s.max_lane_points, s.max_history_points, s.max_targets,
-                   s.max_coordinate, s.max_id_length)
+                   s.max_coordinate, s.max_id_length, s.max_speed)
 
 
 @dataclass
@@ -146,6 +147,13 @@ def check_limits(req: PredictRequest, limits: Limits) -> list[FieldError]:
                 errors.append(FieldError(f"agents[{i}].{name}[{j}]",
                                          f"|{name}| = {abs(getattr(a, name)[j]):.6g} m exceeds the "
                                          f"coordinate limit {limits.max_coordinate:.6g} m"))
+        for name in ("vx", "vy"):
+            values = getattr(a, name)
+            j = None if values is None else _first_out_of_range(values, limits.max_speed)
+            if j is not None:
+                errors.append(FieldError(f"agents[{i}].{name}[{j}]",
+                                         f"|{name}| = {abs(values[j]):.6g} m/s exceeds the speed limit "
+                                         f"{limits.max_speed:.6g} m/s"))
     errors += check_lanes(req.lanes, limits)
     if req.targets is not None and len(req.targets) > limits.max_targets:
         errors.append(FieldError("targets", f"{len(req.targets)} targets; the limit is {limits.max_targets}"))

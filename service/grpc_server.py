@@ -5,22 +5,31 @@ Messages are converted to the same pydantic models as the REST JSON and go throu
 data plane, so both transports validate and answer alike. Status codes: bad input
 INVALID_ARGUMENT (the details name each field; trailing metadata ``saml-field-errors`` carries
 them as JSON), model not ready UNAVAILABLE, overload RESOURCE_EXHAUSTED, predictor failure
-INTERNAL. A bad stream frame is answered with ``FrameResult.error`` and the stream goes on.
+INTERNAL. A bad stream frame is answered with ``FrameResult.error`` and the stream goes on; so is
+a frame dropped because more than ``stream_max_backlog`` newer frames of its stream wait behind it
+(RESOURCE_EXHAUSTED, unprocessed: latency stays bounded when a stream sends faster than it is
+answered).
+Bytes that do not decode as the message are bad input too (INVALID_ARGUMENT naming ``body``,
+not grpc's UNKNOWN). A refused call (overload, not ready) carries the trailing metadata
+``retry-after`` (seconds, as REST's header).
 """
 
 from __future__ import annotations
 
+import asyncio
 import json
 import logging
-from typing import Any, AsyncIterator
+from dataclasses import dataclass
+from typing import Any, AsyncIterator, Callable
 
 import grpc
+from google.protobuf.message import DecodeError, Message
 from grpc_health.v1 import health, health_pb2, health_pb2_grpc
 from grpc_reflection.v1alpha import reflection
 
 from service._proto import forecaster_pb2 as pb
 from service._proto import forecaster_pb2_grpc as pb_grpc
-from service.dataplane import DataPlane, Overloaded, ServiceError
+from service.dataplane import DataPlane, ModelUnavailable, Overloaded, ServiceError
 from service.observability import Stopwatch
 from service.schemas import FieldError, FrameIn, InvalidRequest, PayloadTooLarge, PredictionOut, PredictRequest
 from service.streaming import FrameAnswer, FrameErrorOut, StreamState, process_frame
@@ -32,6 +41,42 @@ TRANSPORT = "grpc"
 CODE_OF_SERVICE_ERROR = {"unavailable": grpc.StatusCode.UNAVAILABLE,
                          "overloaded": grpc.StatusCode.RESOURCE_EXHAUSTED,
                          "internal": grpc.StatusCode.INTERNAL}
+
+
+# ---- wire bytes -> messages ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class MalformedMessage:
+    """What ``lenient_parser`` yields for bytes that are not a valid message."""
+
+    type_name: str
+    error: str
+
+    def field_error(self) -> FieldError:
+        return FieldError("body", f"malformed {self.type_name} message: {self.error}")
+
+
+def lenient_parser(message_cls: type[Message]) -> Callable[[bytes], Message | MalformedMessage]:
+    """A request deserializer that never raises (grpc would answer UNKNOWN and end a stream)."""
+    def parse(data: bytes) -> Message | MalformedMessage:
+        try:
+            return message_cls.FromString(data)
+        except (DecodeError, RuntimeError) as e:  # RuntimeError: recursion limit of nested messages
+            return MalformedMessage(message_cls.DESCRIPTOR.full_name, str(e))
+    return parse
+
+
+def add_forecaster(servicer: pb_grpc.MotionForecasterServicer, server: grpc.aio.Server) -> None:
+    """``pb_grpc.add_MotionForecasterServicer_to_server`` with lenient request parsing."""
+    handlers = {
+        "Predict": grpc.unary_unary_rpc_method_handler(
+            servicer.Predict, request_deserializer=lenient_parser(pb.PredictRequest),
+            response_serializer=pb.PredictResponse.SerializeToString),
+        "StreamPredict": grpc.stream_stream_rpc_method_handler(
+            servicer.StreamPredict, request_deserializer=lenient_parser(pb.Frame),
+            response_serializer=pb.FrameResult.SerializeToString),
+    }
+    server.add_generic_rpc_handlers((grpc.method_handlers_generic_handler(SERVICE_NAME, handlers),))
+    server.add_registered_method_handlers(SERVICE_NAME, handlers)
 
 
 # ---- messages <-> the v1 JSON models ----------------------------------------------------------
@@ -114,6 +159,9 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
         self.dataplane = dataplane
         self.metrics = dataplane.metrics
 
+    def _retry_metadata(self) -> tuple[tuple[str, str], ...]:
+        return (("retry-after", str(self.dataplane.settings.retry_after_s)),)
+
     def _model_message(self) -> pb.ModelInfo | None:
         try:
             return pb.ModelInfo(**self.dataplane.model_info().model_dump())
@@ -125,11 +173,14 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
         if code != grpc.StatusCode.OK:
             self.metrics.errors.labels(TRANSPORT, code.name).inc()
 
-    async def Predict(self, request: pb.PredictRequest, context: grpc.aio.ServicerContext) -> pb.PredictResponse:
+    async def Predict(self, request: pb.PredictRequest | MalformedMessage,
+                      context: grpc.aio.ServicerContext) -> pb.PredictResponse:
         clock = Stopwatch()
-        code, message, errors = grpc.StatusCode.OK, "", []
+        code, message, errors, retry = grpc.StatusCode.OK, "", [], False
         with self.metrics.track_in_flight(TRANSPORT):
             try:
+                if isinstance(request, MalformedMessage):
+                    raise InvalidRequest([request.field_error()])
                 resp = await self.dataplane.predict(lambda: PredictRequest.model_validate(request_dict(request)))
                 model = pb.ModelInfo(**resp.model.model_dump())
                 return pb.PredictResponse(model=model, scene_id=resp.scene_id or "",
@@ -140,13 +191,15 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
                 code, message, errors = grpc.StatusCode.INVALID_ARGUMENT, str(e), e.errors
             except ServiceError as e:
                 code, message = CODE_OF_SERVICE_ERROR.get(e.code, grpc.StatusCode.INTERNAL), str(e)
+                retry = isinstance(e, (Overloaded, ModelUnavailable))
             except Exception as e:  # noqa: BLE001 - never let a bug take the server down
                 log.exception("Predict failed")
                 code, message = grpc.StatusCode.INTERNAL, f"internal error: {type(e).__name__}"
             finally:
                 self._finish("Predict", code, clock)
-        if errors:
-            context.set_trailing_metadata(_field_errors_metadata(errors))
+        metadata = (_field_errors_metadata(errors) if errors else ()) + (self._retry_metadata() if retry else ())
+        if metadata:
+            context.set_trailing_metadata(metadata)
         await context.abort(code, message)
         raise AssertionError("unreachable")  # pragma: no cover - abort raises
 
@@ -156,17 +209,26 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
             profile = self.dataplane.profile
         except ServiceError as e:
             self.metrics.errors.labels(TRANSPORT, grpc.StatusCode.UNAVAILABLE.name).inc()
+            context.set_trailing_metadata(self._retry_metadata())
             await context.abort(grpc.StatusCode.UNAVAILABLE, str(e))
             return
         state = StreamState(profile, self.dataplane.settings)
         model = self._model_message()
+        max_backlog = self.dataplane.settings.stream_max_backlog
         tracked = 0
+        # Frames are read as they arrive (the clock starts there), so a stream that sends faster
+        # than it is answered has a visible backlog; past ``max_backlog`` the oldest are refused.
+        backlog: asyncio.Queue = asyncio.Queue()
+        reader = asyncio.create_task(_read_frames(request_iterator, backlog))
         self.metrics.active_streams.inc()
         try:
-            async for frame in request_iterator:
-                clock = Stopwatch()
+            while (item := await backlog.get()) is not _END_OF_STREAM:
+                frame, clock = item
                 with self.metrics.track_in_flight(TRANSPORT):
-                    answer = await self._answer(state, frame)
+                    if max_backlog is not None and backlog.qsize() > max_backlog:
+                        answer = _shed(state, frame, backlog.qsize(), max_backlog)
+                    else:
+                        answer = await self._answer(state, frame)
                 self.metrics.stream_agents.inc(answer.tracked_agents - tracked)
                 tracked = answer.tracked_agents
                 self.metrics.frames.labels(answer.outcome).inc()
@@ -174,16 +236,41 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
                 self._finish("StreamPredict", code, clock)
                 yield frame_result_message(answer, model)
         finally:
+            reader.cancel()
             self.metrics.active_streams.dec()
             self.metrics.stream_agents.dec(tracked)
 
-    async def _answer(self, state: StreamState, frame: pb.Frame) -> FrameAnswer:
+    async def _answer(self, state: StreamState, frame: pb.Frame | MalformedMessage) -> FrameAnswer:
+        if isinstance(frame, MalformedMessage):  # its frame_id is unknown: answered as frame 0
+            error = frame.field_error()
+            return FrameAnswer(0, 0.0, tracked_agents=state.tracked_agents,
+                               error=FrameErrorOut("INVALID_ARGUMENT", f"{error.field}: {error.message}", [error]))
         try:
             return await self.dataplane.submit(process_frame, state, lambda: FrameIn.model_validate(frame_dict(frame)),
                                                self.dataplane, frame.frame_id, frame.timestamp)
         except Overloaded as e:
             return FrameAnswer(frame.frame_id, frame.timestamp, tracked_agents=state.tracked_agents,
                                error=FrameErrorOut("RESOURCE_EXHAUSTED", str(e)))
+
+
+_END_OF_STREAM = object()
+
+
+async def _read_frames(frames: AsyncIterator[pb.Frame | MalformedMessage], backlog: asyncio.Queue) -> None:
+    """Move each frame, with a clock started at its arrival, into ``backlog``; then the end mark."""
+    try:
+        async for frame in frames:
+            backlog.put_nowait((frame, Stopwatch()))
+    finally:
+        backlog.put_nowait(_END_OF_STREAM)
+
+
+def _shed(state: StreamState, frame: pb.Frame | MalformedMessage, waiting: int, limit: int) -> FrameAnswer:
+    """The answer to a frame dropped unprocessed because newer ones wait behind it."""
+    frame_id, timestamp = (0, 0.0) if isinstance(frame, MalformedMessage) else (frame.frame_id, frame.timestamp)
+    return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents, error=FrameErrorOut(
+        "RESOURCE_EXHAUSTED", f"stream is {waiting} frames behind (limit {limit}): frame dropped unprocessed, "
+                              f"the stream goes on; send slower or retry later"))
 
 
 # ---- the server -----------------------------------------------------------------------------------
@@ -198,7 +285,7 @@ class GrpcService:
             ("grpc.max_send_message_length", 64 * 1024 * 1024),
             ("grpc.so_reuseport", 0),  # a taken port must fail, not be shared
         ])
-        pb_grpc.add_MotionForecasterServicer_to_server(MotionForecasterServicer(dataplane), self.server)
+        add_forecaster(MotionForecasterServicer(dataplane), self.server)
         self.health = health.aio.HealthServicer()
         health_pb2_grpc.add_HealthServicer_to_server(self.health, self.server)
         reflection.enable_server_reflection(

@@ -123,7 +123,8 @@ def create_app(dataplane: DataPlane) -> FastAPI:
 
     @app.exception_handler(ServiceError)
     async def _unavailable(_: Request, e: ServiceError) -> JSONResponse:
-        headers = {"Retry-After": "1"} if isinstance(e, (Overloaded, ModelUnavailable)) else None
+        retry = isinstance(e, (Overloaded, ModelUnavailable))
+        headers = {"Retry-After": str(settings.retry_after_s)} if retry else None
         resp = error_response(503, e.code, str(e))
         if headers:
             resp.headers.update(headers)

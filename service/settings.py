@@ -40,6 +40,8 @@ class ServiceSettings(BaseSettings):
     intra_op_threads: int | None = Field(None, ge=1, le=256,
                                          description="torch/ORT intra-op threads; default cores // workers")
     max_pending: int = Field(64, ge=1, description="queued + running predictions before 503 / RESOURCE_EXHAUSTED")
+    retry_after_s: int = Field(1, ge=1, le=3600, description="retry hint of a refused call: REST Retry-After, "
+                                                            "gRPC trailing metadata retry-after (seconds)")
 
     # --- request limits ----------------------------------------------------------------------
     max_body_bytes: int = Field(8 * 1024 * 1024, ge=1024)
@@ -49,6 +51,8 @@ class ServiceSettings(BaseSettings):
     max_history_points: int = Field(400, ge=1, description="timestamps per agent")
     max_targets: int = Field(64, ge=1)
     max_coordinate: float = Field(1e7, gt=0, description="|x|, |y| limit in metres")
+    max_speed: float = Field(200.0, gt=0, description="|vx|, |vy| limit in m/s (absurd speeds overflow the "
+                                                      "network's float32 inputs)")
     max_id_length: int = Field(128, ge=1)
 
     # --- streaming ---------------------------------------------------------------------------
@@ -56,6 +60,10 @@ class ServiceSettings(BaseSettings):
     stream_evict_after_s: float = Field(1.0, gt=0, description="stream time an agent may go unseen")
     stream_history_slack_s: float = Field(1.0, ge=0, description="history kept beyond the profile's")
     stream_max_points_per_agent: int = Field(256, ge=2, description="ring-buffer length cap")
+    stream_max_backlog: int | None = Field(
+        None, ge=0, description="frames of one stream that may wait to be answered; past it the oldest is "
+                                "answered RESOURCE_EXHAUSTED unprocessed (None: all are answered in order, "
+                                "e.g. for log replays; live 10 Hz feeds: 2)")
 
     # --- observability -----------------------------------------------------------------------
     latency_budget_s: float = Field(0.021, gt=0, description="per-request budget (the paper's 21 ms)")
