@@ -147,8 +147,8 @@ async def _phase(server: ServerProcess, cfg: BenchConfig, tool: str,
     record = await load(lambda start: started.done() or started.set_result(start))
     before = await before_task
     after = await _scrape(server.http_url)
-    transport, endpoint = ("rest", "/predict") if tool == "rest" else ("grpc", "StreamPredict")
-    srv = server_latency(before, after, transport, endpoint)
+    transport, endpoint, ok = ("rest", "/predict", "200") if tool == "rest" else ("grpc", "StreamPredict", "OK")
+    srv = server_latency(before, after, transport, endpoint, ok)
     if profiler:
         await asyncio.get_running_loop().run_in_executor(None, profiler[0].wait)
         out = cfg.profile_dir / f"{tool}.txt"
@@ -197,6 +197,7 @@ def run_bench(cfg: BenchConfig) -> dict[str, Any]:
     for size in (cfg.rest_size, cfg.stream_size):
         if size not in SIZES:
             raise ValueError(f"unknown scene size {size!r}; choose one of {sorted(SIZES)}")
+    cfg.model_args()  # a missing model is named first, whatever data there is
     bank = SceneBank(cfg.data_path())
     for size in (cfg.rest_size, cfg.stream_size):
         bank.windows(size)  # fails (naming the folder) before a server is started
@@ -225,8 +226,8 @@ def _loadavg() -> list[float]:
 # ---- output ---------------------------------------------------------------------------------------
 TABLE_COLUMNS = [("tool", "tool"), ("load", "load"), ("served", "served/s"), ("p50_ms", "p50"),
                  ("p95_ms", "p95"), ("p99_ms", "p99"), ("p99.9_ms", "p99.9"), ("max_ms", "max"),
-                 ("errors", "errors"), ("server_p50_ms", "server p50"), ("server_p99_ms", "server p99"),
-                 ("preprocess_mean_ms", "preproc mean"), ("inference_mean_ms", "network mean"),
+                 ("errors", "errors"), ("server_p50_ms", "server p50 (served)"),
+                 ("server_p99_ms", "server p99 (served)"), ("preprocess_mean_ms", "preproc mean"), ("inference_mean_ms", "network mean"),
                  ("client_lag_p99_ms", "client lag p99"), ("goal", "goal p99 ≤ 10 ms, 0 errors")]
 
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
-import socket
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -68,12 +67,8 @@ async def run_rest_load(bodies: list[bytes], cfg: RestLoadConfig, path: str = "/
     latency = np.full(n, np.nan)
     outcome = np.array(["no_answer"] * n, dtype=object)
     limits = httpx.Limits(max_connections=cfg.max_connections, max_keepalive_connections=cfg.max_connections)
-    # Without TCP_NODELAY the body, written after the headers, waits for the server's delayed ACK
-    # (Nagle): +40 ms on every request, which is the client's doing, not the server's.
-    transport = httpx.AsyncHTTPTransport(limits=limits, socket_options=[(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)])
     headers = {"content-type": "application/json"}
-    async with httpx.AsyncClient(base_url=cfg.url, transport=transport, timeout=cfg.timeout_s,
-                                 trust_env=False) as client:
+    async with httpx.AsyncClient(base_url=cfg.url, limits=limits, timeout=cfg.timeout_s, trust_env=False) as client:
         start = time.perf_counter() + 0.05
         if on_start is not None:
             on_start(start)

@@ -109,16 +109,21 @@ def scrape(base_url: str, timeout: float = 10.0) -> MetricsSnapshot:
     return MetricsSnapshot.parse(r.text)
 
 
-def server_latency(before: MetricsSnapshot, after: MetricsSnapshot, transport: str,
-                   endpoint: str) -> dict[str, float | None]:
-    """The server's request latency for ``endpoint`` between two scrapes, and where its time went
-    (preprocess = scene to batch, inference = the network; per predictor call), in ms."""
+def server_latency(before: MetricsSnapshot, after: MetricsSnapshot, transport: str, endpoint: str,
+                   ok_status: str) -> dict[str, float | None]:
+    """The server's latency for ``endpoint`` between two scrapes: of the calls answered
+    ``ok_status`` (``200``, ``OK``; a stream frame's status is its error code), the count of the
+    others, and where the time went (preprocess = scene to batch, inference = the network; per
+    predictor call), in ms."""
     def ms(h: HistogramData, q: float) -> float | None:
         v = h.quantile(q)
         return None if v is None else round(v * 1e3, 3)
 
-    req = (after.histogram("saml_request_duration_seconds", transport=transport, endpoint=endpoint)
-           - before.histogram("saml_request_duration_seconds", transport=transport, endpoint=endpoint))
+    labels = dict(transport=transport, endpoint=endpoint)
+    every = (after.histogram("saml_request_duration_seconds", **labels)
+             - before.histogram("saml_request_duration_seconds", **labels))
+    req = (after.histogram("saml_request_duration_seconds", **labels, status=ok_status)
+           - before.histogram("saml_request_duration_seconds", **labels, status=ok_status))
     pre = after.histogram("saml_preprocess_duration_seconds") - before.histogram("saml_preprocess_duration_seconds")
     inf = after.histogram("saml_inference_duration_seconds") - before.histogram("saml_inference_duration_seconds")
     post = (after.histogram("saml_postprocess_duration_seconds")
@@ -126,6 +131,7 @@ def server_latency(before: MetricsSnapshot, after: MetricsSnapshot, transport: s
     def mean(h: HistogramData) -> float | None:
         return None if h.mean() is None else round(h.mean() * 1e3, 3)
 
-    return {"server_count": req.count, "server_p50_ms": ms(req, 0.5), "server_p99_ms": ms(req, 0.99),
+    return {"server_count": req.count, "server_refused_count": every.count - req.count,
+            "server_p50_ms": ms(req, 0.5), "server_p99_ms": ms(req, 0.99),
             "server_mean_ms": mean(req), "preprocess_mean_ms": mean(pre), "inference_mean_ms": mean(inf),
             "inference_p99_ms": ms(inf, 0.99), "postprocess_mean_ms": mean(post)}

@@ -67,8 +67,10 @@ def test_server_latency_breaks_time_down_by_stage():
     for _ in range(4):
         m.observe_request("rest", "/predict", "200", 0.012)
         m.observe_timing("onnx", 0.002, 0.008, 0.001)
-    out = server_latency(before, snapshot(m), "rest", "/predict")
-    assert out["server_count"] == 4
+    for _ in range(3):  # refused fast: not in the served calls' quantiles
+        m.observe_request("rest", "/predict", "503", 0.0003)
+    out = server_latency(before, snapshot(m), "rest", "/predict", "200")
+    assert out["server_count"] == 4 and out["server_refused_count"] == 3
     assert 10.0 < out["server_p50_ms"] <= 12.5
     assert out["preprocess_mean_ms"] == pytest.approx(2.0)
     assert out["inference_mean_ms"] == pytest.approx(8.0)
