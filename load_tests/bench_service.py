@@ -227,7 +227,8 @@ def _loadavg() -> list[float]:
 TABLE_COLUMNS = [("tool", "tool"), ("load", "load"), ("served", "served/s"), ("p50_ms", "p50"),
                  ("p95_ms", "p95"), ("p99_ms", "p99"), ("p99.9_ms", "p99.9"), ("max_ms", "max"),
                  ("errors", "errors"), ("server_p50_ms", "server p50 (served)"),
-                 ("server_p99_ms", "server p99 (served)"), ("preprocess_mean_ms", "preproc mean"), ("inference_mean_ms", "network mean"),
+                 ("server_p99_ms", "server p99 (served)"), ("preprocess_mean_ms", "preproc mean"),
+                 ("inference_mean_ms", "network mean"),
                  ("client_lag_p99_ms", "client lag p99"), ("goal", "goal p99 ≤ 10 ms, 0 errors")]
 
 

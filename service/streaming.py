@@ -175,6 +175,11 @@ class StreamState:
                     errors.append(FieldError(f"agents[{i}].{name}", f"|{name}| = {abs(v):.6g} m exceeds "
                                                                     f"the coordinate limit "
                                                                     f"{self.limits.max_coordinate:.6g} m"))
+            for name in ("vx", "vy"):
+                v = getattr(a, name)
+                if v is not None and abs(v) > self.limits.max_speed:
+                    errors.append(FieldError(f"agents[{i}].{name}", f"|{name}| = {abs(v):.6g} m/s exceeds "
+                                                                    f"the speed limit {self.limits.max_speed:.6g} m/s"))
         errors += check_lanes(frame.lanes, self.limits)
         if len(frame.targets) > self.limits.max_targets:
             errors.append(FieldError("targets", f"{len(frame.targets)} targets; the limit is "

@@ -162,8 +162,6 @@ def test_nothing_is_left_open_and_the_server_still_serves(service, rpc):
     assert 'code="INTERNAL"' not in text and 'code="UNKNOWN"' not in text
 
 
-@pytest.mark.xfail(strict=True, reason="service/streaming.py StreamState.check does not check |vx|, |vy| against "
-                                       "Limits.max_speed yet (found by the unary fuzz; REST/unary are fixed)")
 def test_a_stream_frame_with_an_absurd_speed_is_invalid_argument(rpc):
     frames = [pb.Frame(frame_id=i, timestamp=0.1 * i, agents=[pb.AgentState(
         id="ego", type="vehicle", x=2.0 * i, vx=1e300 if i == 29 else 20.0, vy=0.0)]) for i in range(30)]

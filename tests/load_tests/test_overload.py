@@ -71,8 +71,12 @@ def test_rest_burst_is_refused_fast_with_retry_after_and_recovers(slow_service):
     # recovered: the next calls are served, nothing is left in flight
     for _ in range(2):
         assert slow_service.http.post("/predict", json=highway_request()).status_code == 200
-    text = slow_service.metrics_text()
-    assert 'saml_requests_in_flight{transport="rest"} 1.0' in text  # only this /metrics scrape
+    # nothing left in flight but the /metrics scrape itself (a call's gauge is decremented just
+    # after its answer is sent, so the last one may still be on its way out)
+    deadline = time.monotonic() + 5
+    while 'saml_requests_in_flight{transport="rest"} 1.0' not in (text := slow_service.metrics_text()):
+        assert time.monotonic() < deadline, text
+        time.sleep(0.05)
     assert f'saml_errors_total{{code="503",transport="rest"}} {float(len(refused))}' in text
 
 
