@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import json
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -26,7 +25,7 @@ import grpc
 import numpy as np
 
 from load_tests.loopback import require_loopback_target
-from load_tests.report import RunRecord, summarize, write_raw_csv
+from load_tests.report import RunRecord, emit, summarize
 from load_tests.scenes import StreamScript, WindowScene
 
 CHANNEL_OPTIONS = [("grpc.enable_http_proxy", 0), ("grpc.max_receive_message_length", 64 * 1024 * 1024)]
@@ -196,13 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     cfg = StreamLoadConfig(args.target, args.streams, args.hz, args.duration, args.warmup, args.phase)
     record = asyncio.run(run_stream_load(SceneBank(args.data).windows(args.size), cfg))
     summary = {**summarize(record), "config": asdict(cfg)}
-    print(json.dumps(summary, indent=2))
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(summary, f, indent=2)
-    if args.raw:
-        write_raw_csv(record, args.raw)
-    return 0 if summary["errors"] == 0 else 1
+    return emit(record, summary, args.json, args.raw)
 
 
 if __name__ == "__main__":

@@ -107,6 +107,16 @@ def summarize(record: RunRecord) -> dict[str, Any]:
 
 
 # ---- writing ---------------------------------------------------------------------------------------
+def emit(record: RunRecord, summary: dict[str, Any], json_path: str | None, raw_path: str | None) -> int:
+    """Print ``summary``, write it (and the raw latencies) where asked; exit code 1 on errors."""
+    print(json.dumps(summary, indent=2))
+    if json_path:
+        Path(json_path).write_text(json.dumps(summary, indent=2))
+    if raw_path:
+        write_raw_csv(record, raw_path)
+    return 0 if summary["errors"] == 0 else 1
+
+
 def write_raw_csv(record: RunRecord, path: str | Path) -> Path:
     """Every call of ``record`` (warm-up included, marked) as CSV, latencies in ms."""
     path = Path(path)

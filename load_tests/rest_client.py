@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import json
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -22,7 +21,7 @@ import httpx
 import numpy as np
 
 from load_tests.loopback import require_loopback_url
-from load_tests.report import RunRecord, summarize, write_raw_csv
+from load_tests.report import RunRecord, emit, summarize
 
 
 @dataclass(frozen=True)
@@ -119,13 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     cfg = RestLoadConfig(args.url, args.rate, args.duration, args.warmup, arrival=args.arrival)
     record = asyncio.run(run_rest_load(SceneBank(args.data).bodies(args.size), cfg))
     summary = {**summarize(record), "size": args.size, "config": asdict(cfg)}
-    print(json.dumps(summary, indent=2))
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(summary, f, indent=2)
-    if args.raw:
-        write_raw_csv(record, args.raw)
-    return 0 if summary["errors"] == 0 else 1
+    return emit(record, summary, args.json, args.raw)
 
 
 if __name__ == "__main__":

@@ -50,7 +50,7 @@ from typing import Iterator
 import numpy as np
 
 from model.config import Profile
-from model.data.windows import check_split, cut_windows, group_rows, split_by_order
+from model.data.windows import check_split, cut_windows, group_rows, parse_number, split_by_order
 from model.scene import AgentTrack, Lane, Scene
 
 SOURCE = "highd"
@@ -135,18 +135,8 @@ def _csv_table(path: Path, required: tuple[str, ...]
         yield {c: names.index(c) for c in required}, rows()
 
 
-def _number(path: Path, line: int, column: str, text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not a number") from None
-    if not np.isfinite(value):
-        raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not finite")
-    return value
-
-
 def _integer(path: Path, line: int, column: str, text: str) -> int:
-    value = _number(path, line, column, text)
+    value = parse_number(path, line, column, text)
     if not value.is_integer():
         raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not an integer")
     return int(value)
@@ -154,7 +144,7 @@ def _integer(path: Path, line: int, column: str, text: str) -> int:
 
 def _markings(path: Path, line: int, column: str, text: str) -> list[float]:
     parts = [p for p in text.split(";") if p.strip()]
-    values = [_number(path, line, column, p) for p in parts]
+    values = [parse_number(path, line, column, p) for p in parts]
     if len(values) < 2:
         raise ValueError(f"{path}:{line}: column {column!r}: need at least 2 lane markings, "
                          f"got {text!r}")
@@ -168,7 +158,7 @@ def read_recording_meta(path: Path) -> RecordingMeta:
     if len(data) != 1:
         raise ValueError(f"{path}: expected exactly one data row, got {len(data)}")
     line, fields = data[0]
-    rate = _number(path, line, "frameRate", fields[index["frameRate"]])
+    rate = parse_number(path, line, "frameRate", fields[index["frameRate"]])
     if rate <= 0:
         raise ValueError(f"{path}:{line}: column 'frameRate': must be positive, got {rate}")
     return RecordingMeta(
@@ -204,8 +194,8 @@ def _add_vehicle_meta(path: Path, line: int, fields: list[str], index: dict[str,
     if direction not in (DIRECTION_UPPER, DIRECTION_LOWER):
         raise ValueError(f"{path}:{line}: column 'drivingDirection': {direction} is not 1 or 2")
     out[vid] = VehicleMeta(
-        id=vid, length=_number(path, line, "width", fields[index["width"]]),
-        width=_number(path, line, "height", fields[index["height"]]),
+        id=vid, length=parse_number(path, line, "width", fields[index["width"]]),
+        width=parse_number(path, line, "height", fields[index["height"]]),
         num_frames=_integer(path, line, "numFrames", fields[index["numFrames"]]),
         type=CLASSES[klass.lower()], driving_direction=direction, line=line)
 
@@ -223,7 +213,7 @@ def read_tracks(path: Path) -> dict[str, np.ndarray]:
                     append(float(fields[i]))
             except ValueError:
                 for c in TRACK_COLUMNS:
-                    _number(path, line, c, fields[index[c]])  # raises, naming the column
+                    parse_number(path, line, c, fields[index[c]])  # raises, naming the column
                 raise
             lines.append(line)
     if not lines:

@@ -56,7 +56,7 @@ from typing import Iterator
 import numpy as np
 
 from model.config import Profile
-from model.data.windows import check_split, cut_windows, group_rows, split_by_order
+from model.data.windows import check_split, cut_windows, group_rows, parse_number, split_by_order
 from model.scene import AgentTrack, Lane, Scene
 
 SOURCE = "ngsim"
@@ -180,16 +180,6 @@ def _column_index(path: Path, header: list[str] | None) -> dict[str, int]:
     return index
 
 
-def _number(path: Path, line: int, column: str, text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not a number") from None
-    if not np.isfinite(value):
-        raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not finite")
-    return value
-
-
 def read_table(path: str | Path) -> NGSIMTable:
     """Parse one NGSIM file strictly (see the module docstring for the errors raised)."""
     path = Path(path)
@@ -221,7 +211,7 @@ def read_table(path: str | Path) -> NGSIMTable:
                 append(float(fields[i]))
         except ValueError:
             for c in numeric:
-                _number(path, line, c, fields[index[c]])  # raises, naming the column
+                parse_number(path, line, c, fields[index[c]])  # raises, naming the column
             raise
         location = fields[location_at] if location_at is not None else ""
         locations.append(location_codes.setdefault(location, len(location_codes)))

@@ -28,6 +28,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Iterable, Iterator, Sequence, TypeVar
 
+from pathlib import Path
+
 import numpy as np
 
 from model.config import Profile
@@ -217,6 +219,17 @@ def cut_windows(tracks: Sequence[AgentTrack], lanes: Iterable[Lane], profile: Pr
 def _has_sample_in(t: np.ndarray, lo: float, hi: float) -> bool:
     j = int(np.searchsorted(t, lo - TIME_TOLERANCE, side="left"))
     return j < t.shape[0] and t[j] <= hi + TIME_TOLERANCE
+
+
+def parse_number(path: Path, line: int, column: str, text: str) -> float:
+    """A finite float from a data file's field, or a ValueError naming file, line and column."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not a number") from None
+    if not np.isfinite(value):
+        raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not finite")
+    return value
 
 
 def group_rows(agent_ids: np.ndarray, t: np.ndarray) -> Iterator[tuple[object, np.ndarray]]:
