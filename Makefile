@@ -67,7 +67,9 @@ NGSIM ?= commonroad:../shared/data/ngsim-us101-commonroad
 experiment-ngsim: setup
 	for abl in none no_csm; do OMP_NUM_THREADS=1 $(BIN)/saml train --data $(NGSIM) --profile highway \
 	  --init-from $(MODEL) --ablation $$abl --epochs 15 --batch-size 32 --seed 0 --out runs/ngsim/$$abl --quiet || exit 1; \
-	  $(BIN)/saml evaluate --checkpoint runs/ngsim/$$abl/best.pt --data $(NGSIM) --json runs/ngsim/$$abl.json || exit 1; done
+	  $(BIN)/saml evaluate --checkpoint runs/ngsim/$$abl/best.pt --data $(NGSIM) --json runs/ngsim/$$abl.json || exit 1; \
+	  $(BIN)/python -m model.training.mode_choice --checkpoint runs/ngsim/$$abl/best.pt --data $(NGSIM) \
+	    --json runs/ngsim/mode_choice_$$abl.json > /dev/null || exit 1; done
 	$(BIN)/saml evaluate --baseline cv --data $(NGSIM) --json runs/ngsim/cv.json
 	$(BIN)/saml evaluate --baseline ca --data $(NGSIM) --json runs/ngsim/ca.json
 	$(BIN)/saml evaluate --checkpoint $(MODEL) --data $(NGSIM) --json runs/ngsim/sim_only.json

@@ -141,6 +141,11 @@ class SAMLConfig:
     # Losses and optimisation
     reg_loss: str = "laplace_nll"  # or "mse" (the paper's wording)
     lambda_cls: float = 1.0
+    # Mode-classification target: "hard" = one-hot on the best mode (the paper's WTA); "soft" =
+    # softmax(-ADE_k / cls_temperature) over modes (detached), which also tells the classifier
+    # how close the runner-up modes were.
+    cls_target: str = "hard"
+    cls_temperature: float = 1.0  # metres of ADE
     lambda1: float = 1.0  # Tail-Index rank loss
     lambda2: float = 1.0  # meta loss
     w_sep: float = 1.0
@@ -156,6 +161,10 @@ class SAMLConfig:
             raise ValueError(f"ablation must be one of {ABLATIONS}, got {self.ablation!r}")
         if self.reg_loss not in ("laplace_nll", "mse"):
             raise ValueError(f"reg_loss must be 'laplace_nll' or 'mse', got {self.reg_loss!r}")
+        if self.cls_target not in ("hard", "soft"):
+            raise ValueError(f"cls_target must be 'hard' or 'soft', got {self.cls_target!r}")
+        if self.cls_temperature <= 0:
+            raise ValueError(f"cls_temperature must be > 0, got {self.cls_temperature}")
         if isinstance(self.rss, dict):
             self.rss = RSSConfig(**self.rss)
 

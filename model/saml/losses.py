@@ -2,7 +2,9 @@
 
 ``total = task + lambda1 * L_ti + lambda2 * L_meta + kl`` with
 
-* ``task = reg + lambda_cls * cls`` (winner-take-all on the mode with the smallest masked ADE);
+* ``task = reg + lambda_cls * cls`` (winner-take-all on the mode with the smallest masked ADE;
+  ``cls`` is the cross-entropy against that mode, or against ``softmax(-ADE / T)`` when
+  ``cfg.cls_target == "soft"``);
 * ``L_ti``: 1-Wasserstein distance between the sorted Tail Indices and the sorted (detached)
   best-mode ADEs of the batch;
 * ``L_meta = w_sep * L_sep + w_maml * L_maml``;
@@ -40,7 +42,8 @@ class LossTerms:
         total: ``task + lambda1 * ti + lambda2 * meta + kl`` (the one to back-propagate).
         task: ``reg + lambda_cls * cls``.
         reg: regression loss of the best mode (Laplace NLL or MSE, per ``cfg.reg_loss``).
-        cls: ``-log p_{k*}``, batch mean (unweighted).
+        cls: ``-log p_{k*}`` (hard target) or ``-sum_k q_k log p_k`` with
+            ``q = softmax(-ADE / T)`` (soft target), batch mean (unweighted).
         ti: Tail-Index rank loss ``L_ti``.
         meta: ``w_sep * sep + w_maml * maml``.
         sep: feature-separation loss ``L_sep``.
@@ -98,6 +101,18 @@ def squared_error(loc: Tensor, fut: Tensor, mask: Tensor) -> Tensor:
     """
     per_step = ((fut - loc) ** 2).sum(-1)
     return (per_step * mask).sum(-1) / mask.sum(-1)
+
+
+def mode_classification_loss(logits: Tensor, mode_ade: Tensor, best_mode: Tensor,
+                             cfg: SAMLConfig) -> Tensor:
+    """Cross-entropy of the mode logits ``[B, K]`` against the hard best mode ``[B]`` or the
+    soft target ``softmax(-mode_ade / cfg.cls_temperature)`` (``mode_ade [B, K]``, detached).
+    Returns the batch mean."""
+    log_p = torch.log_softmax(logits, dim=-1)
+    if cfg.cls_target == "soft":
+        target = torch.softmax(-mode_ade.detach() / cfg.cls_temperature, dim=-1)
+        return -(target * log_p).sum(-1).mean()
+    return -log_p.gather(1, best_mode[:, None]).squeeze(1).mean()
 
 
 def tail_index_rank_loss(ti: Tensor, ade: Tensor) -> Tensor:
@@ -178,7 +193,7 @@ def saml_loss(out: "SAMLOutput", fut: Tensor, fut_mask: Tensor, cfg: SAMLConfig,
         reg = laplace_nll(best_loc, out.scale[rows, best_mode], fut, mask).mean()
     else:
         reg = squared_error(best_loc, fut, mask).mean()
-    cls = -torch.log_softmax(out.logits, dim=-1)[rows, best_mode].mean()
+    cls = mode_classification_loss(out.logits, mode_ade, best_mode, cfg)
     task = reg + cfg.lambda_cls * cls
 
     ade = mode_ade[rows, best_mode].detach()

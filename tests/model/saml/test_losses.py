@@ -100,6 +100,29 @@ def test_cls_term_is_negative_log_prob_of_best_mode() -> None:
     assert terms.task.item() == pytest.approx(terms.reg.item() + 2.5 * expected, rel=1e-6)
 
 
+def test_soft_cls_target_is_softmax_of_negative_ade_over_temperature() -> None:
+    # mode ADEs: sample 0 -> [3, 0, 2], sample 1 -> [0, 1, 2] (constant offsets, zero future)
+    loc = _constant_modes([[3.0, 0.0, 2.0], [0.0, 1.0, 2.0]], tf=3)
+    logits = torch.tensor([[0.2, -1.0, 2.0], [1.0, 0.0, 0.5]])
+    cfg = SAMLConfig(cls_target="soft", cls_temperature=0.5)
+    terms = saml_loss(_output(loc, logits=logits), torch.zeros(2, 3, 2), torch.ones(2, 3), cfg)
+    log_p = torch.log_softmax(logits, -1)
+    ade = torch.tensor([[3.0, 0.0, 2.0], [0.0, 1.0, 2.0]])
+    q = torch.softmax(-ade / 0.5, -1)
+    expected = -(q * log_p).sum(-1).mean().item()
+    assert terms.cls.item() == pytest.approx(expected, rel=1e-6)
+    hard = saml_loss(_output(loc, logits=logits), torch.zeros(2, 3, 2), torch.ones(2, 3),
+                     SAMLConfig()).cls.item()
+    assert terms.cls.item() != pytest.approx(hard, rel=1e-3)  # the runner-ups count
+
+
+def test_cls_target_is_validated() -> None:
+    with pytest.raises(ValueError, match="cls_target"):
+        SAMLConfig(cls_target="fuzzy")
+    with pytest.raises(ValueError, match="cls_temperature"):
+        SAMLConfig(cls_temperature=0.0)
+
+
 def test_rank_loss_zero_for_matching_sorted_values_and_hand_value_otherwise() -> None:
     assert tail_index_rank_loss(torch.tensor([2.0, 0.5, 1.0]),
                                 torch.tensor([0.5, 1.0, 2.0])).item() == 0.0
