@@ -50,23 +50,26 @@ class MaskedMultiHeadAttention(nn.Module):
         self.v_proj = nn.Linear(d_model, d_model)
         self.out_proj = nn.Linear(d_model, d_model)
         self.dropout = nn.Dropout(dropout)
-
-    def _split_heads(self, x: Tensor) -> Tensor:
-        """``[B, N, D]`` -> ``[B, H, N, D / H]``."""
-        b, n = x.shape[0], x.shape[1]
-        return x.reshape(b, n, self.num_heads, self.head_dim).transpose(1, 2)
+        # head_mask[h, d] = 1 where feature d belongs to head h: masking the query per head
+        # gives every head's logits from one broadcast matmul with no head reshapes (each
+        # dynamic-shape reshape costs the exported graph ~8 shape nodes; at batch 1 the CPU
+        # time of this graph is mostly per-node overhead).
+        head_of_feature = torch.arange(d_model) // self.head_dim
+        self.register_buffer("head_mask", (head_of_feature[None, :] == torch.arange(num_heads)[:, None])
+                             .to(torch.float32)[:, None, :], persistent=False)  # [H, 1, D]
 
     def forward(self, query: Tensor, key: Tensor, value: Tensor, key_mask: Tensor) -> Tensor:
         mask = as_float_mask(key_mask)[:, None, None, :]  # [B, 1, 1, Nk]
-        q = self._split_heads(self.q_proj(query))
-        k = self._split_heads(self.k_proj(key))
-        v = self._split_heads(self.v_proj(value))
-        logits = q @ k.transpose(-1, -2) / math.sqrt(self.head_dim)  # [B, H, Nq, Nk]
-        logits = torch.where(mask > 0.5, logits, torch.full_like(logits, MASKED_LOGIT))
+        head_mask = self.head_mask.to(query.dtype)
+        q = self.q_proj(query)[:, None] * (head_mask / math.sqrt(self.head_dim))  # [B, H, Nq, D]
+        k = self.k_proj(key)[:, None]  # [B, 1, Nk, D]
+        v = self.v_proj(value)[:, None]  # [B, 1, Nk, D]
+        logits = q @ k.transpose(-1, -2)  # [B, H, Nq, Nk]
+        logits = torch.where(mask > 0.5, logits, MASKED_LOGIT)
         weights = torch.softmax(logits, dim=-1) * mask
         weights = self.dropout(weights)
-        out = (weights @ v).transpose(1, 2).reshape(query.shape[0], query.shape[1], self.d_model)
-        has_key = any_valid(key_mask, dim=-1).reshape(query.shape[0], 1, 1)  # [B, 1, 1]
+        out = ((weights @ v) * head_mask).sum(1)  # [B, Nq, D]: head h's weights on its features
+        has_key = any_valid(key_mask, dim=-1)[:, None, None]  # [B, 1, 1]
         return self.out_proj(out) * has_key
 
 

@@ -77,5 +77,5 @@ class MultimodalDecoder(nn.Module):
     def forward(self, f_v: Tensor, v0: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         offsets, scale = self.offsets_and_scales(f_v)
         loc = constant_velocity_prior(v0, self.future_steps, self.dt) + offsets
-        logits = self.mode_head(f_v).squeeze(-1)
+        logits = self.mode_head(f_v)[..., 0]
         return loc, scale, logits, torch.softmax(logits, dim=-1)

@@ -106,7 +106,7 @@ def last_valid_index(mask: Tensor) -> Tensor:
 def gather_steps(x: Tensor, index: Tensor) -> Tensor:
     """``[N, T, H]`` sequence, ``[N]`` indices -> ``[N, H]`` (``x[n, index[n]]``)."""
     idx = index.reshape(-1, 1, 1).expand(x.shape[0], 1, x.shape[2])
-    return x.gather(1, idx).squeeze(1)
+    return x.gather(1, idx)[:, 0]  # not squeeze(1): on a dynamic axis it exports as an If node
 
 
 def masked_mean(x: Tensor, mask: Tensor, dim: int) -> Tensor:

@@ -246,7 +246,7 @@ class BayesianTailPerceiver(nn.Module):
         return self.intrinsic_mlp(m_intr, noise_i), self.interactive_mlp(m_inter, noise_r)
 
     def _tail_index(self, z_i: Tensor, z_r: Tensor, alpha: Tensor) -> Tensor:
-        return F.softplus(self.head(alpha[0] * z_i + alpha[1] * z_r)).squeeze(-1)
+        return F.softplus(self.head(alpha[0] * z_i + alpha[1] * z_r))[..., 0]
 
     def forward(self, m_intr: Tensor, m_inter: Tensor,
                 noise: Optional[Tensor] = None) -> TailPerceiverOutput:

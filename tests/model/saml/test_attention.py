@@ -70,3 +70,21 @@ def test_attention_block_keeps_query_information_when_no_key_is_valid():
     expected = block.norm1(q)
     expected = block.norm2(expected + block.ffn(expected))
     assert torch.allclose(out, expected, atol=1e-6)
+
+
+def test_heads_match_textbook_per_head_attention():
+    """The head-masked broadcast form equals softmax(q_h k_h^T / sqrt(d_h)) v_h per head,
+    concatenated and projected (float64, masked keys included)."""
+    torch.manual_seed(2)
+    attn = MaskedMultiHeadAttention(16, 4).double()
+    q, k, v = (x.double() for x in _inputs(seed=2))
+    mask = torch.tensor([[1, 1, 0, 1, 1], [1, 0, 0, 0, 0], [1, 1, 1, 1, 1]], dtype=torch.bool)
+    heads = []
+    qp, kp, vp = attn.q_proj(q), attn.k_proj(k), attn.v_proj(v)
+    for h in range(4):
+        sl = slice(4 * h, 4 * h + 4)
+        logits = qp[..., sl] @ kp[..., sl].transpose(-1, -2) / 2.0
+        logits = logits.masked_fill(~mask[:, None, :], float("-inf"))
+        heads.append(torch.softmax(logits, -1) @ vp[..., sl])
+    expected = attn.out_proj(torch.cat(heads, -1))
+    assert torch.allclose(attn(q, k, v, mask), expected, atol=1e-12)
