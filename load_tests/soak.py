@@ -1,6 +1,7 @@
 """Soak (optional, not part of ``make test``): REST and gRPC streaming load together for N minutes
 against a ``saml serve`` child process, sampling the server's resident memory; the report shows
-how much it grew after the warm-up (a leak shows as a steady slope).
+how much it grew after the warm-up (a leak shows as a steady slope), in MiB and as a percentage of
+the post-warm-up RSS, against a goal (``--max-growth-pct``, default under 5 %).
 
     python -m load_tests.soak --minutes 10 --checkpoint models/highway/model.pt --data data/sim-highway \\
         --json soak.json --markdown soak.md
@@ -29,6 +30,7 @@ from load_tests.scenes import SIZES, SceneBank
 from load_tests.server_process import ServerProcess, rss_bytes
 
 MAX_MINUTES = 240.0
+MAX_GROWTH_PCT = 5.0  # the goal: RSS grows less than this after the warm-up
 
 
 async def _sample_rss(pid: int, every_s: float, t0: float, out: list[tuple[float, int]], stop: asyncio.Event) -> None:
@@ -43,9 +45,11 @@ async def _sample_rss(pid: int, every_s: float, t0: float, out: list[tuple[float
             pass
 
 
-def rss_growth(samples: list[tuple[float, int]], warmup_s: float) -> dict[str, Any]:
-    """RSS at the end of the warm-up and at the end, the growth between, and the least-squares
-    slope after the warm-up (MiB, MiB per minute)."""
+def rss_growth(samples: list[tuple[float, int]], warmup_s: float,
+               max_growth_pct: float = MAX_GROWTH_PCT) -> dict[str, Any]:
+    """RSS at the end of the warm-up and at the end, the growth between (MiB, and percent of the
+    post-warm-up RSS, with whether it is under ``max_growth_pct``), and the least-squares slope
+    after the warm-up (MiB per minute)."""
     t = np.array([s[0] for s in samples], dtype=np.float64)
     mib = np.array([s[1] for s in samples], dtype=np.float64) / 2**20
     after = t >= warmup_s
@@ -53,10 +57,21 @@ def rss_growth(samples: list[tuple[float, int]], warmup_s: float) -> dict[str, A
         raise ValueError(f"fewer than 2 RSS samples after the {warmup_s} s warm-up; soak longer")
     ta, ma = t[after], mib[after]
     slope = float(np.polyfit(ta / 60.0, ma, 1)[0])
+    growth_pct = 100.0 * float(ma[-1] - ma[0]) / float(ma[0])
     return {"samples": int(len(samples)), "rss_start_mib": round(float(mib[0]), 1),
             "rss_after_warmup_mib": round(float(ma[0]), 1), "rss_end_mib": round(float(ma[-1]), 1),
             "rss_max_mib": round(float(mib.max()), 1), "growth_after_warmup_mib": round(float(ma[-1] - ma[0]), 1),
-            "slope_mib_per_min": round(slope, 3)}
+            "growth_after_warmup_pct": round(growth_pct, 2), "max_growth_pct": max_growth_pct,
+            "growth_under_limit": bool(growth_pct < max_growth_pct), "slope_mib_per_min": round(slope, 3)}
+
+
+def growth_sentence(g: dict[str, Any], warmup_minutes: float) -> str:
+    """The report's RSS line: growth in MiB and percent, and whether it meets the goal."""
+    verdict = "under" if g["growth_under_limit"] else "NOT under"
+    return (f"RSS {g['rss_after_warmup_mib']} MiB after {warmup_minutes:g} min warm-up -> {g['rss_end_mib']} MiB "
+            f"at the end: growth {g['growth_after_warmup_mib']} MiB = {g['growth_after_warmup_pct']:g} % of the "
+            f"post-warm-up RSS, {verdict} the {g['max_growth_pct']:g} % goal; slope {g['slope_mib_per_min']} "
+            f"MiB/min (max {g['rss_max_mib']} MiB).")
 
 
 async def _soak(server: ServerProcess, bank: SceneBank, args: argparse.Namespace) -> dict[str, Any]:
@@ -80,7 +95,7 @@ async def _soak(server: ServerProcess, bank: SceneBank, args: argparse.Namespace
                 key: s[key] for key in ("tool", "throughput_per_s", "p50_ms", "p99_ms", "max_ms", "errors")}})
     stop.set()
     await sampler
-    return {"rss": rss_growth(rss, args.warmup_minutes * 60.0), "segments": rows,
+    return {"rss": rss_growth(rss, args.warmup_minutes * 60.0, args.max_growth_pct), "segments": rows,
             "rss_samples": [(round(t, 2), b) for t, b in rss]}
 
 
@@ -90,6 +105,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--warmup-minutes", type=float, default=1.0, help="RSS growth is measured after this")
     p.add_argument("--segment", type=float, default=60.0, help="seconds per load segment (default 60)")
     p.add_argument("--sample-every", type=float, default=5.0, help="RSS sampling period, s (default 5)")
+    p.add_argument("--max-growth-pct", type=float, default=MAX_GROWTH_PCT,
+                   help=f"goal: RSS growth after the warm-up under this percent of the post-warm-up RSS "
+                        f"(default {MAX_GROWTH_PCT:g}); the exit status is 1 when it is not")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--checkpoint", type=Path)
     src.add_argument("--model", type=Path)
@@ -117,11 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError, RuntimeError) as e:
         print(f"soak: error: {e}", file=sys.stderr)
         return 2
-    g = result["rss"]
     md = (f"# Soak: {args.minutes:g} min, REST {args.rest_rate:g} req/s + {args.streams} streams × "
-          f"{args.stream_hz:g} Hz\n\nRSS {g['rss_after_warmup_mib']} MiB after {args.warmup_minutes:g} min warm-up "
-          f"-> {g['rss_end_mib']} MiB at the end: growth {g['growth_after_warmup_mib']} MiB, slope "
-          f"{g['slope_mib_per_min']} MiB/min (max {g['rss_max_mib']} MiB).\n\n"
+          f"{args.stream_hz:g} Hz\n\n{growth_sentence(result['rss'], args.warmup_minutes)}\n\n"
           + markdown_table(result["segments"], [("segment", "segment"), ("t_end_s", "t end s"), ("tool", "tool"),
                                                 ("throughput_per_s", "served/s"), ("p50_ms", "p50 ms"),
                                                 ("p99_ms", "p99 ms"), ("max_ms", "max ms"), ("errors", "errors")])
@@ -132,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.markdown:
         args.markdown.write_text(md)
     errors = sum(r["errors"] for r in result["segments"])
-    return 0 if errors == 0 and result["exit_code"] == 0 else 1
+    return 0 if errors == 0 and result["exit_code"] == 0 and result["rss"]["growth_under_limit"] else 1
 
 
 if __name__ == "__main__":

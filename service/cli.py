@@ -30,11 +30,12 @@ if TYPE_CHECKING:
 SERVE_FLAGS: dict[str, str] = {
     "checkpoint": "checkpoint", "model": "model", "backend": "backend", "host": "host",
     "http_port": "http_port", "grpc_port": "grpc_port", "workers": "workers",
-    "intra_op_threads": "intra_op_threads", "max_pending": "max_pending",
+    "intra_op_threads": "intra_op_threads", "max_pending": "max_pending", "retry_after": "retry_after_s",
     "max_body_bytes": "max_body_bytes", "max_agents": "max_agents", "max_lanes": "max_lanes",
     "max_lane_points": "max_lane_points", "max_history_points": "max_history_points",
     "max_targets": "max_targets", "max_coordinate": "max_coordinate",
-    "stream_max_agents": "stream_max_agents", "stream_evict_after": "stream_evict_after_s",
+    "max_speed": "max_speed", "stream_max_agents": "stream_max_agents",
+    "stream_evict_after": "stream_evict_after_s", "stream_max_backlog": "stream_max_backlog",
     "grace_period": "grace_period_s", "on_model_error": "on_model_error", "mc": "mc",
     "mc_samples": "mc_samples", "warmup_iterations": "warmup_iterations",
     "latency_budget": "latency_budget_s", "log_level": "log_level",
@@ -55,6 +56,8 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--workers", type=int, help="inference threads (default 1)")
     sv.add_argument("--intra-op-threads", type=int, help="torch/ORT threads (default cores // workers)")
     sv.add_argument("--max-pending", type=int, help="queued + running predictions before 503 (default 64)")
+    sv.add_argument("--retry-after", type=int, help="seconds a refused call is told to wait: REST Retry-After, "
+                                                    "gRPC retry-after metadata (default 1)")
     sv.add_argument("--max-body-bytes", type=int, help="request size limit (default 8 MiB)")
     sv.add_argument("--max-agents", type=int, help="agents per request (default 256)")
     sv.add_argument("--max-lanes", type=int, help="lanes per request (default 512)")
@@ -62,8 +65,12 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--max-history-points", type=int, help="timestamps per agent (default 400)")
     sv.add_argument("--max-targets", type=int, help="targets per request (default 64)")
     sv.add_argument("--max-coordinate", type=float, help="|x|, |y| limit in metres (default 1e7)")
+    sv.add_argument("--max-speed", type=float, help="|vx|, |vy| limit in m/s (default 200)")
     sv.add_argument("--stream-max-agents", type=int, help="agents tracked per stream (default 128)")
     sv.add_argument("--stream-evict-after", type=float, help="seconds unseen before eviction (default 1)")
+    sv.add_argument("--stream-max-backlog", type=int,
+                    help="frames of one stream that may wait; past it the oldest is answered RESOURCE_EXHAUSTED "
+                         "unprocessed (default unset: all frames are answered in order; live 10 Hz feeds: 2)")
     sv.add_argument("--grace-period", type=float, help="drain seconds on SIGTERM (default 10)")
     sv.add_argument("--on-model-error", choices=["exit", "not_ready"],
                     help="missing/corrupt model: exit non-zero (default) or stay up, not ready")

@@ -12,6 +12,14 @@ answered).
 Bytes that do not decode as the message are bad input too (INVALID_ARGUMENT naming ``body``,
 not grpc's UNKNOWN). A refused call (overload, not ready) carries the trailing metadata
 ``retry-after`` (seconds, as REST's header).
+
+Trailers are HTTP/2 headers, and a gRPC client refuses a response whose headers exceed its
+``grpc.max_metadata_size`` (default soft limit 8 KiB: above it at random, above 16 KiB always,
+with RESOURCE_EXHAUSTED "received metadata size exceeds soft limit" in place of the status the
+server sent). So the status message (percent-encoded on the wire) and ``saml-field-errors`` are
+bounded (``MAX_DETAILS_BYTES``, ``MAX_FIELD_ERRORS_BYTES``): a request with many errors, or
+with huge ids echoed in them, lists the first errors and a ``body`` entry counting the rest
+(REST's 422 body lists them all).
 """
 
 from __future__ import annotations
@@ -148,9 +156,56 @@ def frame_result_message(answer: FrameAnswer, model: pb.ModelInfo | None) -> pb.
     return msg
 
 
+# Trailer budget, far below the 8 KiB a default gRPC client accepts (see the module docstring).
+MAX_DETAILS_BYTES = 1024  # grpc-message, percent-encoded
+MAX_FIELD_ERRORS_BYTES = 4096  # saml-field-errors, JSON (ASCII)
+MAX_FIELD_BYTES, MAX_MESSAGE_BYTES = 200, 400  # one entry's field path and message, JSON-escaped
+
+
+def _json_size(text: str) -> int:
+    return len(json.dumps(text))
+
+
+def wire_size(text: str) -> int:
+    """Bytes of ``text`` percent-encoded as grpc-message (0x20-0x7E but '%' as they are)."""
+    return sum(1 if 0x20 <= b <= 0x7E and b != 0x25 else 3 for b in text.encode("utf-8", "surrogatepass"))
+
+
+def clip(text: str, limit: int, size: Callable[[str], int] = wire_size) -> str:
+    """``text``, or its longest prefix plus "..." with ``size(...) <= limit``."""
+    if size(text) <= limit:
+        return text
+    lo, hi = 0, len(text)
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        lo, hi = (mid, hi) if size(text[:mid] + "...") <= limit else (lo, mid - 1)
+    return text[:lo] + "..."
+
+
+def bounded_field_errors(errors: list[FieldError], budget: int = MAX_FIELD_ERRORS_BYTES) -> list[dict[str, str]]:
+    """The entries of ``saml-field-errors``: each clipped, as many as fit in ``budget`` bytes of
+    JSON, then one ``body`` entry counting those left out."""
+    reserve = 256  # room for the entry counting the rest
+    out: list[dict[str, str]] = []
+    used = 2  # []
+    for k, e in enumerate(errors):
+        entry = {"field": clip(e.field, MAX_FIELD_BYTES, _json_size),
+                 "message": clip(e.message, MAX_MESSAGE_BYTES, _json_size)}
+        size = len(json.dumps(entry)) + 2  # ", "
+        last = k == len(errors) - 1
+        if used + size > budget - (0 if last else reserve):
+            rest = len(errors) - k
+            out.append({"field": "body", "message": f"{rest} more field error{'s' if rest > 1 else ''} not listed "
+                                                    f"(gRPC trailers are size-limited); the next is at "
+                                                    f"{clip(e.field, 60, _json_size)}"})
+            break
+        out.append(entry)
+        used += size
+    return out
+
+
 def _field_errors_metadata(errors: list[FieldError]) -> tuple[tuple[str, str], ...]:
-    payload = json.dumps([{"field": e.field, "message": e.message} for e in errors])
-    return (("saml-field-errors", payload),)
+    return (("saml-field-errors", json.dumps(bounded_field_errors(errors))),)
 
 
 # ---- the servicer -------------------------------------------------------------------------------
@@ -200,7 +255,7 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
         metadata = (_field_errors_metadata(errors) if errors else ()) + (self._retry_metadata() if retry else ())
         if metadata:
             context.set_trailing_metadata(metadata)
-        await context.abort(code, message)
+        await context.abort(code, clip(message, MAX_DETAILS_BYTES))
         raise AssertionError("unreachable")  # pragma: no cover - abort raises
 
     async def StreamPredict(self, request_iterator: AsyncIterator[pb.Frame],

@@ -3,8 +3,10 @@ model): unary ``Predict`` with valid, corrupted and undecodable messages, and ``
 streams mixing valid, invalid and undecodable frames.
 
 Properties: valid requests are forecast; anything else is INVALID_ARGUMENT naming the fields (or
-RESOURCE_EXHAUSTED for a message over the size limit), never UNKNOWN / INTERNAL; a bad frame is
-answered and the stream goes on; no stream is left open. ~1 400 cases by default."""
+RESOURCE_EXHAUSTED for a message over the size limit), never UNKNOWN / INTERNAL, with trailers
+small enough for a default client (under ``grpc.max_metadata_size``'s 8 KiB: above it a client
+drops the answer at random, RESOURCE_EXHAUSTED "received metadata size exceeds soft limit"); a
+bad frame is answered and the stream goes on; no stream is left open. ~1 400 cases by default."""
 
 from __future__ import annotations
 
@@ -13,10 +15,12 @@ import math
 
 import grpc
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from service._proto import forecaster_pb2 as pb
+from service.grpc_server import MAX_DETAILS_BYTES, MAX_FIELD_ERRORS_BYTES, bounded_field_errors, wire_size
+from service.schemas import FieldError
 from tests.load_tests.strategies import corrupted_requests, examples, valid_requests
 from tests.load_tests.test_fuzz_rest import expected_targets
 from tests.service.conftest import TEST_LIMITS
@@ -47,8 +51,11 @@ def call_predict(rpc, data: bytes) -> tuple[grpc.StatusCode, object]:
 
 def assert_refusal_is_explained(code: grpc.StatusCode, err) -> None:
     assert code in ALLOWED, (code, err.details())
+    assert wire_size(err.details()) <= MAX_DETAILS_BYTES  # trailers a default client always accepts
     if code == grpc.StatusCode.INVALID_ARGUMENT:
-        fields = json.loads(dict(err.trailing_metadata())["saml-field-errors"])
+        payload = dict(err.trailing_metadata())["saml-field-errors"]
+        assert len(payload) <= MAX_FIELD_ERRORS_BYTES
+        fields = json.loads(payload)
         assert fields and all(f["field"] and f["message"] for f in fields)
     elif code == grpc.StatusCode.RESOURCE_EXHAUSTED:  # only a message over the size limit
         assert "larger than max" in err.details() or "exceeds the limit" in err.details()
@@ -63,12 +70,63 @@ def test_valid_messages_are_forecast(rpc, req):
     assert all(math.isfinite(p.tail_index) for p in resp.predictions)
 
 
+def _track(agent_id: str, agent_type: str, t: list[float]) -> dict:
+    return {"id": agent_id, "type": agent_type, "t": t, "x": [0.0] * len(t), "y": [0.0] * len(t)}
+
+
+def many_errors_request() -> dict:
+    """The fuzzer's find (``--hypothesis-seed=11``, 2000 cases): a bad type cloned into 41 agents
+    gives 43 field errors; their ~12 KB of trailers made a default client drop the answer at
+    random (RESOURCE_EXHAUSTED "received metadata size exceeds soft limit (11908 vs. 8192)")."""
+    hist = [-3.0, -2.5, -2.0, -1.5, -1.0, -0.5, 0.0]
+    agents = [_track("0", "010", hist), _track("\xa0", "vehicle", hist), _track("\x03\x9e\x07", "vehicle", [-1.0]),
+              _track("\U00021792", "vehicle", [-1.0])]
+    agents += [_track(f"clone{k}", "010", hist) for k in range(TEST_LIMITS["max_agents"])]
+    return {"agents": agents, "lanes": [{"id": f"lane{k}", "points": [[0.0, 0.0], [1.0, 0.0]]} for k in range(2)],
+            "mc": False, "targets": ["0", "ghost-0"]}
+
+
+def long_duplicate_id_request(n: int = 1128) -> dict:
+    """Two agents with one 1128-character id: each error echoing it is ~7 KB percent-encoded."""
+    from tests.service.scenes import highway_request
+
+    req = highway_request()
+    req["agents"][0]["id"] = req["agents"][1]["id"] = "é" * n
+    return req
+
+
 @settings(max_examples=examples(400), **FUZZ)
 @given(req=corrupted_requests(typed_only=True))
+@example(req=many_errors_request())
+@example(req=long_duplicate_id_request())
 def test_corrupted_messages_are_invalid_argument(rpc, req):
     code, resp = call_predict(rpc, request_message(req).SerializeToString())
     if code != grpc.StatusCode.OK:
         assert_refusal_is_explained(code, resp)
+
+
+@pytest.mark.parametrize("make", [many_errors_request, long_duplicate_id_request])
+def test_many_or_long_field_errors_are_invalid_argument_every_time(rpc, make):
+    # The client's refusal of big trailers is random between 8 and 16 KiB: one call may pass.
+    data = request_message(make()).SerializeToString()
+    for _ in range(20):
+        code, resp = call_predict(rpc, data)
+        assert code == grpc.StatusCode.INVALID_ARGUMENT, (code, resp.details())
+        assert_refusal_is_explained(code, resp)
+    fields = json.loads(dict(resp.trailing_metadata())["saml-field-errors"])
+    if make is many_errors_request:  # the first errors, then one entry counting the rest
+        assert fields[0]["field"] == "agents[0].type" and fields[-1]["field"] == "body"
+        assert "more field errors not listed" in fields[-1]["message"]
+
+
+def test_field_errors_trailer_is_bounded():
+    errors = [FieldError(f"agents[{i}].id", "duplicate agent id " + repr("\U0001F697" * 500)) for i in range(300)]
+    entries = bounded_field_errors(errors)
+    assert len(json.dumps(entries)) <= MAX_FIELD_ERRORS_BYTES
+    assert entries[-1]["field"] == "body" and entries[-1]["message"].startswith(f"{300 - len(entries) + 1} more")
+    assert all(e["message"].endswith("...") for e in entries[:-1])
+    few = [FieldError("num_modes", "must be in 1..6 (the model's K), got 0")]
+    assert bounded_field_errors(few) == [{"field": "num_modes", "message": "must be in 1..6 (the model's K), got 0"}]
 
 
 @st.composite

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from service.cli import build_parser, main, serve_settings
+from service.cli import SERVE_FLAGS, build_parser, main, serve_settings
 from service.settings import ServiceSettings
 
 
@@ -39,6 +39,43 @@ def test_env_is_read_and_flags_win(monkeypatch, tmp_path):
     assert s.checkpoint == tmp_path / "a.pt" and s.resolved_backend() == "torch"
     s = settings_of(["--model", str(tmp_path / "b.ts")])  # a flag's model replaces the env's checkpoint
     assert s.checkpoint is None and s.resolved_backend() == "torchscript"
+
+
+@pytest.mark.parametrize(("flag", "value", "env", "env_value", "field", "from_flag", "from_env"), [
+    ("--retry-after", "7", "SAML_RETRY_AFTER_S", "3", "retry_after_s", 7, 3),
+    ("--max-speed", "55.5", "SAML_MAX_SPEED", "80", "max_speed", 55.5, 80.0),
+    ("--stream-max-backlog", "2", "SAML_STREAM_MAX_BACKLOG", "5", "stream_max_backlog", 2, 5),
+])
+def test_retry_speed_and_backlog_flags_reach_the_settings(monkeypatch, flag, value, env, env_value, field,
+                                                         from_flag, from_env):
+    assert getattr(settings_of([flag, value]), field) == from_flag
+    monkeypatch.setenv(env, env_value)
+    assert getattr(settings_of([]), field) == from_env  # no flag: the environment's
+    assert getattr(settings_of([flag, value]), field) == from_flag  # the flag wins
+
+
+def test_stream_backlog_unset_answers_every_frame_and_bad_values_exit_2(monkeypatch, capsys):
+    assert settings_of([]).stream_max_backlog is None  # unset: all frames are answered in order
+    assert (settings_of([]).retry_after_s, settings_of([]).max_speed) == (1, 200.0)
+    for argv, field in ((["--retry-after", "0"], "retry_after_s"), (["--max-speed", "0"], "max_speed"),
+                        (["--stream-max-backlog", "-1"], "stream_max_backlog")):
+        assert main(["serve", *argv]) == 2
+        assert field in capsys.readouterr().err
+
+
+# settings read from the environment only (no flag); a new field must get a flag or be listed here
+ENV_ONLY = {"max_id_length", "stream_history_slack_s", "stream_max_points_per_agent", "tail_thresholds"}
+
+
+def test_serve_flags_map_parser_dests_to_settings_fields():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if hasattr(a, "choices") and isinstance(a.choices, dict))
+    serve = sub.choices["serve"]
+    dests = {a.dest for a in serve._actions} - {"help", "func"}
+    assert set(SERVE_FLAGS) == dests  # every flag is mapped, and every mapped dest is a flag
+    fields = set(ServiceSettings.model_fields)
+    assert set(SERVE_FLAGS.values()) <= fields
+    assert fields - set(SERVE_FLAGS.values()) == ENV_ONLY
 
 
 def test_bad_settings_exit_2_naming_the_setting(monkeypatch, capsys):
