@@ -106,14 +106,10 @@ class BenchConfig:
     def serve_args(self) -> list[str]:
         args = self.model_args()
         for flag, value in (("--workers", self.workers), ("--intra-op-threads", self.intra_op_threads),
-                            ("--max-pending", self.max_pending)):
+                            ("--max-pending", self.max_pending), ("--stream-max-backlog", self.stream_max_backlog)):
             if value is not None:
                 args += [flag, str(value)]
         return [*args, "--log-level", "info", *self.extra_serve_args]
-
-    def serve_env(self) -> dict[str, str]:
-        """Settings ``saml serve`` has no flag for (``SAML_*`` environment variables)."""
-        return {} if self.stream_max_backlog is None else {"SAML_STREAM_MAX_BACKLOG": str(self.stream_max_backlog)}
 
 
 def _resolve(p: Path) -> Path:
@@ -202,10 +198,10 @@ def run_bench(cfg: BenchConfig) -> dict[str, Any]:
     for size in (cfg.rest_size, cfg.stream_size):
         bank.windows(size)  # fails (naming the folder) before a server is started
     result: dict[str, Any] = {"machine": {"cpus": os.cpu_count(), "loadavg_before": _loadavg()}}
-    with ServerProcess(cfg.serve_args(), env=cfg.serve_env(), stop_timeout_s=60) as server:
+    with ServerProcess(cfg.serve_args(), stop_timeout_s=60) as server:
         server.wait_ready()
         info = httpx.get(f"{server.http_url}/v1/model", trust_env=False, timeout=10).json()
-        result["server"] = {"model": info, "pid": server.pid, "serve_args": cfg.serve_args(), "env": cfg.serve_env()}
+        result["server"] = {"model": info, "pid": server.pid, "serve_args": cfg.serve_args()}
         for tool in cfg.tools:
             record, srv = asyncio.run(_phase(server, cfg, tool, _load(tool, cfg, bank, server)))
             result[tool] = _tool_result(tool, record, srv, cfg, bank)

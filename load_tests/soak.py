@@ -92,7 +92,8 @@ async def _soak(server: ServerProcess, bank: SceneBank, args: argparse.Namespace
         for rec in (r, g):
             s = summarize(rec)
             rows.append({"segment": k, "t_end_s": round(time.perf_counter() - t0, 1), **{
-                key: s[key] for key in ("tool", "throughput_per_s", "p50_ms", "p99_ms", "max_ms", "errors")}})
+                key: s[key] for key in ("tool", "throughput_per_s", "p50_ms", "p99_ms", "max_ms", "errors",
+                                    "errors_by_kind")}})
     stop.set()
     await sampler
     return {"rss": rss_growth(rss, args.warmup_minutes * 60.0, args.max_growth_pct), "segments": rows,
@@ -117,6 +118,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--streams", type=int, default=8)
     p.add_argument("--stream-hz", type=float, default=10.0)
     p.add_argument("--intra-op-threads", type=int)
+    p.add_argument("--stream-max-backlog", type=int,
+                   help="frames a stream may fall behind before its oldest are refused (saml serve's flag; "
+                        "default: unset, every frame answered in order)")
     p.add_argument("--json", type=Path)
     p.add_argument("--markdown", type=Path)
     args = p.parse_args(argv)
@@ -125,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.warmup_minutes >= args.minutes:
         p.error("--warmup-minutes must be shorter than --minutes")
     cfg = BenchConfig(checkpoint=args.checkpoint, model=args.model, data=args.data,
-                      intra_op_threads=args.intra_op_threads)
+                      intra_op_threads=args.intra_op_threads, stream_max_backlog=args.stream_max_backlog)
     try:
         bank = SceneBank(cfg.data_path())
         with ServerProcess(cfg.serve_args(), stop_timeout_s=60) as server:
@@ -139,7 +143,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.stream_hz:g} Hz\n\n{growth_sentence(result['rss'], args.warmup_minutes)}\n\n"
           + markdown_table(result["segments"], [("segment", "segment"), ("t_end_s", "t end s"), ("tool", "tool"),
                                                 ("throughput_per_s", "served/s"), ("p50_ms", "p50 ms"),
-                                                ("p99_ms", "p99 ms"), ("max_ms", "max ms"), ("errors", "errors")])
+                                                ("p99_ms", "p99 ms"), ("max_ms", "max ms"), ("errors", "errors"),
+                                                ("errors_by_kind", "error kinds")])
           + "\n")
     print(md)
     if args.json:
