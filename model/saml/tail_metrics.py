@@ -29,10 +29,19 @@ Conventions shared by all metrics
 Surrogates (all documented at the function that uses them): a speed gate for the movement
 direction and the curvature, a clamp of the squared distance in the ITTC, a sigmoid for the
 density's indicator and for choosing which neighbours count in the RSS risks.
+
+Implementation: each metric has a function below that computes it on its own. ``TailMetrics``
+computes the same 14 values with the same per-step formulas (the private helpers those functions
+share), fused into few and cheap nodes for the exported graph, where batch-1 inference on
+``[1, A, T]`` tensors is dominated by per-node overhead: shared series are computed once, the
+target's intrinsic series are reduced by one masked mean, its pair quantities come from the
+all-pairs tensors of ``R_mac``, and masks are 0/1 floats multiplied in (``hist`` is zeroed at
+padded entries first, so every masked value is finite). Values agree with the functions to
+float rounding (sums run in another order).
 """
 
 import math
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
 import torch
 from torch import Tensor, nn
@@ -71,6 +80,36 @@ _RSS = RSSConfig()
 # numerics
 
 
+def _vector(values: List[float], like: Tensor) -> Tensor:
+    """A constant 1-D tensor in ``like``'s dtype and device.
+
+    Under tracing (ONNX export) ``torch.tensor`` warns that its result becomes a constant of the
+    trace, which is what is meant here; a stack of ``torch.full`` folds into the same constant
+    without the warning.
+    """
+    if torch.jit.is_tracing():
+        return torch.stack([torch.full((), v, dtype=like.dtype, device=like.device)
+                            for v in values])
+    return torch.tensor(values, dtype=like.dtype, device=like.device)
+
+
+def _matrix(rows: List[List[float]], like: Tensor) -> Tensor:
+    """A constant 2-D tensor in ``like``'s dtype and device (see ``_vector``)."""
+    if torch.jit.is_tracing():
+        return torch.stack([_vector(row, like) for row in rows])
+    return torch.tensor(rows, dtype=like.dtype, device=like.device)
+
+
+def _selection(entries: List[Tuple[int, int]], rows: int, cols: int) -> List[List[float]]:
+    """``rows x cols`` 0/1 matrix with a 1 at each ``(row, col)`` of ``entries`` (plain Python,
+    for the constant tables of ``TailMetrics``). ``x @ m`` with such a matrix only adds entries
+    of ``x`` (and zeros), so it is exact."""
+    m = [[0.0] * cols for _ in range(rows)]
+    for i, j in entries:
+        m[i][j] = 1.0
+    return m
+
+
 def safe_sqrt(x: Tensor, eps: float = SQRT_EPS) -> Tensor:
     """``x / sqrt(x + eps)`` for ``x >= 0``: a square root that is 0 at 0 with a finite slope."""
     return x / torch.sqrt(x + eps)
@@ -86,29 +125,33 @@ def masked_mean(x: Tensor, mask: Tensor, dim: int = -1) -> Tensor:
     """Mean of ``x`` over ``dim`` where ``mask``; 0 where nothing is valid.
 
     Args:
-        x: any shape; must be finite where ``mask`` is False too (it is zeroed, not skipped).
-        mask: bool, same shape as ``x``.
+        x: any shape; must be finite where ``mask`` is False too (it is multiplied by 0, not
+            skipped).
+        mask: bool or 0/1 float, the shape of ``x`` or broadcastable to it with the full size
+            along ``dim``.
     """
-    total = torch.where(mask, x, 0.0).sum(dim)
-    return total / mask.sum(dim).clamp(min=1).to(x.dtype)
+    w = mask.to(x.dtype)
+    return (x * w).sum(dim) / w.sum(dim).clamp(min=1.0)
 
 
 def safe_atan2(y: Tensor, x: Tensor, eps: float = ANGLE_EPS) -> Tensor:
     """``atan2(y, x)``; 0 with a zero gradient where ``x^2 + y^2 < eps``, where the angle is
     undefined (a standing agent's velocity, a padded heading) and its gradient blows up."""
     degenerate = x * x + y * y < eps
-    y_safe = torch.where(degenerate, 0.0, y)
-    x_safe = torch.where(degenerate, 1.0, x)
-    return torch.where(degenerate, 0.0, torch.atan2(y_safe, x_safe))
+    # atan2(0, 1) = 0, and the wheres pass no gradient to the degenerate entries.
+    return torch.atan2(torch.where(degenerate, 0.0, y), torch.where(degenerate, 1.0, x))
 
 
-def cross2(a: Tensor, b: Tensor) -> Tensor:
-    """z-component of ``a x b`` for ``[..., 2]`` vectors."""
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+def cross2(a: Tensor, b: Tensor, keepdim: bool = False) -> Tensor:
+    """z-component of ``a x b`` for ``[..., 2]`` vectors: ``a_x b_y - a_y b_x``, ``[...]``
+    (``[..., 1]`` with ``keepdim``)."""
+    if keepdim:
+        return (a * b.flip(-1)) @ _matrix([[1.0], [-1.0]], a)
+    return (a * b.flip(-1)) @ _vector([1.0, -1.0], a)
 
 
-def dot2(a: Tensor, b: Tensor) -> Tensor:
-    return (a * b).sum(-1)
+def dot2(a: Tensor, b: Tensor, keepdim: bool = False) -> Tensor:
+    return (a * b).sum(-1, keepdim=keepdim)
 
 
 def speed_gate(speed_sq: Tensor, min_speed: float = MIN_SPEED) -> Tensor:
@@ -119,6 +162,19 @@ def speed_gate(speed_sq: Tensor, min_speed: float = MIN_SPEED) -> Tensor:
     """
     q2 = speed_sq * speed_sq
     return q2 / (q2 + min_speed ** 4)
+
+
+def _difference(x: Tensor, dt: float) -> Tensor:
+    """``(x[t] - x[t-1]) / dt`` over dim -2 of ``x [..., T, C]`` -> ``[..., T-1, C]``, unmasked."""
+    return (x[..., 1:, :] - x[..., :-1, :]) / dt
+
+
+def _both_observed(w: Tensor, time_dim: int = -1) -> Tensor:
+    """0/1 float ``[..., T]`` (``time_dim`` -1) or ``[..., T, C]`` (-2) -> T-1 along
+    ``time_dim``: 1 where steps t-1 and t are both 1."""
+    if time_dim == -1:
+        return w[..., 1:] * w[..., :-1]
+    return w[..., 1:, :] * w[..., :-1, :]
 
 
 def step_difference(x: Tensor, mask: Tensor, dt: float) -> Tuple[Tensor, Tensor]:
@@ -134,13 +190,35 @@ def step_difference(x: Tensor, mask: Tensor, dt: float) -> Tuple[Tensor, Tensor]
         valid: ``[..., T-1]`` bool, both steps observed.
     """
     valid = mask[..., 1:] & mask[..., :-1]
-    dx = (x[..., 1:, :] - x[..., :-1, :]) / dt
-    return torch.where(valid.unsqueeze(-1), dx, 0.0), valid
+    return torch.where(valid.unsqueeze(-1), _difference(x, dt), 0.0), valid
 
 
 def unit_vectors(v: Tensor) -> Tensor:
     """``[..., 2]`` vectors scaled to unit length (zero vectors stay zero, finite gradient)."""
-    return v / torch.sqrt(dot2(v, v).clamp(min=1e-12)).unsqueeze(-1)
+    return v / torch.sqrt((v * v).sum(-1, keepdim=True).clamp(min=1e-12))
+
+
+def _turn_angles(u: Tensor, num_vectors: int = 1) -> Tensor:
+    """Signed angle from each vector to the same vector at the next step,
+    ``safe_atan2(u1 x u2, u1 . u2)`` (0 for a degenerate pair).
+
+    Args:
+        u: ``[..., T, 2K]``, K = ``num_vectors`` 2-vectors per step packed as
+            ``(x_1, y_1, ..., x_K, y_K)`` (the fused ``TailMetrics.forward`` turns the target's
+            velocity and heading in one call).
+
+    Returns:
+        ``[..., T-1, K]`` in (-pi, pi].
+    """
+    k = num_vectors
+    pair_sum = _matrix(_selection([(i, i // 2) for i in range(2 * k)], 2 * k, k), u)
+    # perp maps each (x, y) to (-y, x): the pair sums of (perp u1) * u2 are the cross products.
+    perp = [[(1.0 if j == i + 1 else 0.0) if i % 2 == 0 else (-1.0 if j == i - 1 else 0.0)
+             for j in range(2 * k)] for i in range(2 * k)]
+    prev, curr = u[..., :-1, :], u[..., 1:, :]
+    dot = (prev * curr) @ pair_sum
+    cross = ((prev @ _matrix(perp, u)) * curr) @ pair_sum
+    return safe_atan2(cross, dot)
 
 
 # --------------------------------------------------------------------------------------------
@@ -157,8 +235,8 @@ def velocity_volatility(v: Tensor, mask: Tensor, dt: float) -> Tensor:
     Returns:
         ``[...]``.
     """
-    a, valid = step_difference(v, mask, dt)
-    return safe_sqrt(masked_mean(dot2(a, a), valid))
+    a = _difference(v, dt)
+    return safe_sqrt(masked_mean(dot2(a, a), _both_observed(mask.to(v.dtype))))
 
 
 def acceleration_instability(v: Tensor, mask: Tensor, dt: float) -> Tensor:
@@ -166,9 +244,29 @@ def acceleration_instability(v: Tensor, mask: Tensor, dt: float) -> Tensor:
 
     Shapes as ``velocity_volatility``.
     """
-    a, a_valid = step_difference(v, mask, dt)
-    jerk, valid = step_difference(a, a_valid, dt)
+    jerk = _difference(_difference(v, dt), dt)
+    valid = _both_observed(_both_observed(mask.to(v.dtype)))
     return safe_sqrt(masked_mean(dot2(jerk, jerk), valid))
+
+
+def _angular_rates(u: Tensor, speed_gates: Tensor, dt: float, num_vectors: int = 1) -> Tensor:
+    """Turn rates ``_turn_angles(u) / dt``, rad/s, of K packed vectors; the first is a velocity,
+    whose turn is multiplied by the speed gates of both steps (see ``direction_volatility``),
+    the others are headings (not gated).
+
+    Args:
+        u: ``[..., T, 2K]`` as ``_turn_angles``.
+        speed_gates: ``[..., T, 1]`` ``speed_gate`` of the first vector.
+
+    Returns:
+        ``[..., T-1, K]``.
+    """
+    gate = speed_gates[..., :-1, :] * speed_gates[..., 1:, :]
+    if num_vectors > 1:  # (gate, 1, ..., 1)
+        k = num_vectors
+        gate = (gate @ _matrix([[1.0] + [0.0] * (k - 1)], u)
+                + _vector([0.0] + [1.0] * (k - 1), u))
+    return _turn_angles(u, num_vectors) * gate / dt
 
 
 def heading_rate(heading: Tensor, mask: Tensor, dt: float) -> Tuple[Tensor, Tensor]:
@@ -179,12 +277,11 @@ def heading_rate(heading: Tensor, mask: Tensor, dt: float) -> Tuple[Tensor, Tens
         mask: ``[..., T]`` bool.
 
     Returns:
-        omega ``[..., T-1]`` and its validity ``[..., T-1]``.
+        omega ``[..., T-1]`` (0 where not both steps are observed) and its validity
+        ``[..., T-1]`` (bool).
     """
     valid = mask[..., 1:] & mask[..., :-1]
-    prev, curr = heading[..., :-1, :], heading[..., 1:, :]
-    dtheta = safe_atan2(cross2(prev, curr), dot2(prev, curr))
-    omega = dtheta / dt
+    omega = _turn_angles(heading)[..., 0] / dt
     return torch.where(valid, omega, 0.0), valid
 
 
@@ -200,9 +297,8 @@ def heading_volatility(heading: Tensor, mask: Tensor, dt: float) -> Tensor:
 def rotational_instability(heading: Tensor, mask: Tensor, dt: float) -> Tensor:
     """``C_alpha = sqrt(E_t ((omega(t) - omega(t - dt)) / dt)^2)``, rad/s^2. Shapes as above."""
     omega, omega_valid = heading_rate(heading, mask, dt)
-    alpha, valid = step_difference(omega.unsqueeze(-1), omega_valid, dt)
-    alpha = alpha.squeeze(-1)
-    return safe_sqrt(masked_mean(alpha * alpha, valid))
+    alpha = _difference(omega.unsqueeze(-1), dt).squeeze(-1)
+    return safe_sqrt(masked_mean(alpha * alpha, _both_observed(omega_valid.to(alpha.dtype))))
 
 
 def direction_volatility(v: Tensor, mask: Tensor, dt: float,
@@ -221,16 +317,20 @@ def direction_volatility(v: Tensor, mask: Tensor, dt: float,
     Returns:
         ``[...]``.
     """
-    valid = mask[..., 1:] & mask[..., :-1]
-    prev, curr = v[..., :-1, :], v[..., 1:, :]
-    dphi = safe_atan2(cross2(prev, curr), dot2(prev, curr))
-    gate = speed_gate(dot2(prev, prev), min_speed) * speed_gate(dot2(curr, curr), min_speed)
-    rate = dphi * gate / dt
-    return safe_sqrt(masked_mean(rate * rate, valid))
+    rate = _angular_rates(v, speed_gate(dot2(v, v, keepdim=True), min_speed), dt)[..., 0]
+    return safe_sqrt(masked_mean(rate * rate, _both_observed(mask.to(v.dtype))))
 
 
 # --------------------------------------------------------------------------------------------
 # geometric complexity
+
+
+def _curvature(vel: Tensor, acc: Tensor, speed_sq: Tensor, gate: Tensor,
+               speed_eps: float = CURVATURE_SPEED_EPS) -> Tensor:
+    """``kappa`` of ``curvature`` from the velocity ``vel [..., 2]`` and acceleration
+    ``acc [..., 2]`` of the same steps, ``speed_sq = |vel|^2`` and ``gate = speed_gate(speed_sq)``
+    (``[..., 1]``) -> ``[..., 1]``, unmasked."""
+    return smooth_abs(cross2(vel, acc, keepdim=True)) / (speed_sq + speed_eps ** 2) ** 1.5 * gate
 
 
 def curvature(v: Tensor, mask: Tensor, dt: float, min_speed: float = MIN_SPEED,
@@ -248,13 +348,13 @@ def curvature(v: Tensor, mask: Tensor, dt: float, min_speed: float = MIN_SPEED,
         mask: ``[..., T]`` bool.
 
     Returns:
-        kappa ``[..., T-1]`` (>= 0) and its validity ``[..., T-1]``.
+        kappa ``[..., T-1]`` (>= 0, 0 where not both steps are observed) and its validity
+        ``[..., T-1]`` (bool).
     """
     a, valid = step_difference(v, mask, dt)
     vel = v[..., 1:, :]
-    speed_sq = dot2(vel, vel)
-    numerator = smooth_abs(cross2(vel, a))
-    kappa = numerator / (speed_sq + speed_eps ** 2) ** 1.5 * speed_gate(speed_sq, min_speed)
+    speed_sq = dot2(vel, vel, keepdim=True)
+    kappa = _curvature(vel, a, speed_sq, speed_gate(speed_sq, min_speed), speed_eps)[..., 0]
     return torch.where(valid, kappa, 0.0), valid
 
 
@@ -272,20 +372,59 @@ def curvature_volatility(v: Tensor, mask: Tensor, dt: float,
     Shapes as ``curvature_intensity``.
     """
     kappa, kappa_valid = curvature(v, mask, dt, min_speed)
-    dkappa, valid = step_difference(kappa.unsqueeze(-1), kappa_valid, dt)
-    return masked_mean(smooth_abs(dkappa.squeeze(-1)), valid)
+    dkappa = _difference(kappa.unsqueeze(-1), dt).squeeze(-1)
+    return masked_mean(smooth_abs(dkappa), _both_observed(kappa_valid.to(v.dtype)))
 
 
 # --------------------------------------------------------------------------------------------
 # temporal irregularity
 
 
+def _lag_selector(steps: Tensor) -> Tensor:
+    """``lag_selector`` from ``steps = [0., 1., ..., T-1]``."""
+    lag = steps.unsqueeze(0) - steps.unsqueeze(1)  # [t, s] -> s - t
+    return (lag.unsqueeze(0) == steps.view(-1, 1, 1)).to(steps.dtype).flatten(1)
+
+
 def lag_selector(num_steps: int, dtype: torch.dtype, device: torch.device) -> Tensor:
     """``[T, T*T]`` with row tau selecting the entries ``(t, t + tau)`` of a flattened T x T."""
-    idx = torch.arange(num_steps, device=device)
-    lag = idx.unsqueeze(0) - idx.unsqueeze(1)  # [t, s] -> s - t
-    taus = torch.arange(num_steps, device=device).view(-1, 1, 1)
-    return (lag.unsqueeze(0) == taus).to(dtype).flatten(1)
+    return _lag_selector(torch.arange(num_steps, dtype=dtype, device=device))
+
+
+def _step_indices(x: Tensor) -> Tensor:
+    """``[0., 1., ..., T-1]`` in ``x``'s dtype for ``x [..., T, 1]``.
+
+    Taken from the shape of a reduction of ``x`` to ``[T]``, not from ``x.shape``: in an exported
+    graph (dynamic batch and agent axes, static T) only a fully static shape folds into a
+    constant, while ``arange(x.shape[-1])`` would stay a Shape -> Range chain.
+    """
+    x = x.sum(-1)
+    while x.dim() > 1:
+        x = x.sum(0)
+    return torch.ones_like(x).cumsum(0) - 1.0
+
+
+def _previous_step(x: Tensor) -> Tensor:
+    """``x [..., L, C]`` shifted one step later along L: ``x[t-1]`` at t, 0 at t = 0 (an exact
+    copy through a constant ``[L, L]`` matrix)."""
+    steps = _step_indices(x[..., :1])
+    shift = (steps.unsqueeze(1) == steps.unsqueeze(0) + 1.0).to(x.dtype)  # [t, t-1] = 1
+    return shift @ x
+
+
+def _autocovariance(v: Tensor, w: Tensor) -> Tuple[Tensor, Tensor]:
+    """``velocity_autocovariance`` with the mask as a 0/1 float column ``w [..., T, 1]``:
+    gamma ``[..., T]`` and the number of pairs ``[..., T]`` of each lag."""
+    count = w.sum(-2).clamp(min=1.0)  # [..., 1]
+    vbar = (v * w).sum(-2) / count
+    centred = (v - vbar.unsqueeze(-2)) * w
+    gram = centred @ centred.transpose(-1, -2)  # [..., T, T]: u_t . u_s
+    pairs = w @ w.transpose(-1, -2)  # w_t w_s
+    selector = _lag_selector(_step_indices(w)).transpose(0, 1)  # [T*T, T]
+    first = gram.dim() - 2  # a positive dim: flatten(1) of a 3-D tensor is one ONNX Flatten
+    pair_count = pairs.flatten(first) @ selector
+    gamma = (gram.flatten(first) @ selector) / pair_count.clamp(min=1.0)
+    return gamma, pair_count
 
 
 def velocity_autocovariance(v: Tensor, mask: Tensor) -> Tuple[Tensor, Tensor]:
@@ -301,19 +440,17 @@ def velocity_autocovariance(v: Tensor, mask: Tensor) -> Tuple[Tensor, Tensor]:
 
     Returns:
         gamma ``[..., T]`` (m^2/s^2, index tau = 0..T-1) and its validity ``[..., T]``
-        (at least one pair).
+        (bool: at least one pair).
     """
-    num_steps = v.shape[-2]
-    w = mask.to(v.dtype)
-    count = w.sum(-1, keepdim=True).clamp(min=1.0)
-    vbar = (v * w.unsqueeze(-1)).sum(-2) / count
-    centred = (v - vbar.unsqueeze(-2)) * w.unsqueeze(-1)
-    gram = centred @ centred.transpose(-1, -2)  # [..., T, T]: u_t . u_s
-    pairs = w.unsqueeze(-1) * w.unsqueeze(-2)
-    selector = lag_selector(num_steps, v.dtype, v.device).transpose(0, 1)  # [T*T, T]
-    pair_count = pairs.flatten(-2) @ selector
-    gamma = (gram.flatten(-2) @ selector) / pair_count.clamp(min=1.0)
+    gamma, pair_count = _autocovariance(v, mask.to(v.dtype).unsqueeze(-1))
     return gamma, pair_count > 0.5
+
+
+def _autocovariance_change(gamma: Tensor, pair_count: Tensor) -> Tuple[Tensor, Tensor]:
+    """``gamma(tau) - gamma(tau - 1)`` for tau = 1..T-1 and its 0/1 float validity (both lags
+    have a pair), ``[..., T-1]`` each."""
+    defined = (pair_count > 0.5).to(gamma.dtype)
+    return gamma[..., 1:] - gamma[..., :-1], _both_observed(defined)
 
 
 def autocovariance_fluctuation(v: Tensor, mask: Tensor) -> Tensor:
@@ -322,13 +459,67 @@ def autocovariance_fluctuation(v: Tensor, mask: Tensor) -> Tensor:
     ``T_h`` is each row's number of observed steps; ``|.|`` is ``smooth_abs``.
     ``v [..., T, 2]``, ``mask [..., T]`` -> ``[...]``.
     """
-    gamma, valid = velocity_autocovariance(v, mask)
-    change = gamma[..., 1:] - gamma[..., :-1]
-    return masked_mean(smooth_abs(change), valid[..., 1:] & valid[..., :-1])
+    gamma, pair_count = _autocovariance(v, mask.to(v.dtype).unsqueeze(-1))
+    change, valid = _autocovariance_change(gamma, pair_count)
+    return masked_mean(smooth_abs(change), valid)
 
 
 # --------------------------------------------------------------------------------------------
 # local interaction risk
+#
+# The pair helpers below work time-major, on ``[B, T, A, ...]`` (``_time_major``; see
+# ``_pair_inverse_ttc`` for why). The target's pair quantities are kept over all A agent slots,
+# its own slot j = 0 included (offset 0, finite values), and ``_target_pair_mask`` zeroes that
+# slot: the zero then doubles as the 0 of an empty neighbour set in the max over neighbours
+# (A = 1 included).
+
+
+def _time_major(x: Tensor) -> Tensor:
+    """``[B, A, T, ...]`` -> ``[B, T, A, ...]``."""
+    return x.transpose(1, 2)
+
+
+def _target_pair_mask(w: Tensor) -> Tensor:
+    """0/1 float ``[B, T, A, 1]`` -> ``[B, T, A, 1]``: ``w_0 w_j`` for the neighbours j >= 1, 0
+    in the target's own slot j = 0."""
+    target = w[..., :1, :]
+    return target * torch.cat([0.0 * target, w[..., 1:, :]], -2)
+
+
+def _pair_difference(values: Tensor, agent_dim: int = 1) -> Tensor:
+    """``[..., A, ...]`` (agents at ``agent_dim``) -> ``[..., A, A, ...]`` with entry
+    ``[i, j] = values_j - values_i``."""
+    return values.unsqueeze(agent_dim) - values.unsqueeze(agent_dim + 1)
+
+
+def _inverse_ttc_xy(dx: Tensor, dy: Tensor, dvx: Tensor, dvy: Tensor,
+                    min_dist_sq: float) -> Tuple[Tensor, Tensor]:
+    """``pairwise_inverse_ttc`` on separate components (no reduction over a trailing size-2
+    dimension, slow on the all-pairs tensors of ``R_mac``), and the squared distance."""
+    dist_sq = dx * dx + dy * dy
+    closing = torch.relu(-(dvx * dx + dvy * dy))
+    return closing / dist_sq.clamp(min=min_dist_sq), dist_sq
+
+
+def _pair_inverse_ttc(state: Tensor, min_dist_sq: float) -> Tuple[Tensor, Tensor]:
+    """ITTC and squared distance of every ordered pair of agents.
+
+    Args:
+        state: ``[B, T, A, 4]`` (x, y, vx, vy), time-major.
+
+    Returns:
+        ``[B, T, A, A]`` each, entry ``[t, i, j]`` for the offset of j from i (0 for i = j).
+        Both are symmetric in (i, j) (the offsets only change sign), so column 0 holds the
+        target's pairs, ``[B, T, A, 1]``.
+
+    Time-major, each component its own slab: the pair differences then broadcast along rows of
+    A agents rather than of T steps, and nothing is reduced over a short axis; the alternatives
+    are several times slower in ONNX Runtime on these, the largest tensors of the metrics.
+    """
+    components = state.permute(3, 0, 1, 2)  # [4, B, T, A]
+    d = _pair_difference(components, agent_dim=3).split(1, 0)  # 4 x [1, B, T, A, A]
+    ittc, dist_sq = _inverse_ttc_xy(d[0], d[1], d[2], d[3], min_dist_sq)
+    return ittc[0], dist_sq[0]
 
 
 def pairwise_inverse_ttc(rel_pos: Tensor, rel_vel: Tensor,
@@ -345,21 +536,7 @@ def pairwise_inverse_ttc(rel_pos: Tensor, rel_vel: Tensor,
         ``[...]`` (>= 0).
     """
     return _inverse_ttc_xy(rel_pos[..., 0], rel_pos[..., 1], rel_vel[..., 0], rel_vel[..., 1],
-                           min_dist_sq)
-
-
-def _inverse_ttc_xy(dx: Tensor, dy: Tensor, dvx: Tensor, dvy: Tensor,
-                    min_dist_sq: float) -> Tensor:
-    """``pairwise_inverse_ttc`` on separate components (no trailing size-2 dimension, which
-    is what makes the all-pairs ``[B, A, A, T]`` version of ``R_mac`` affordable)."""
-    closing = torch.relu(-(dvx * dx + dvy * dy))
-    return closing / (dx * dx + dy * dy).clamp(min=min_dist_sq)
-
-
-def _max_over_neighbours(x: Tensor) -> Tensor:
-    """``[B, N, T]`` (>= 0, 0 where invalid) -> ``[B, T]`` max over N; 0 for N = 0."""
-    zero = torch.zeros_like(x.sum(dim=1, keepdim=True))  # [B, 1, T], also for N = 0
-    return torch.cat([zero, x], dim=1).amax(dim=1)
+                           min_dist_sq)[0]
 
 
 def inverse_ttc(pos: Tensor, vel: Tensor, mask: Tensor,
@@ -374,10 +551,18 @@ def inverse_ttc(pos: Tensor, vel: Tensor, mask: Tensor,
     Returns:
         ``[B]``; 0 without neighbours.
     """
-    both = mask[:, 1:] & mask[:, :1]
-    ittc = pairwise_inverse_ttc(pos[:, 1:] - pos[:, :1], vel[:, 1:] - vel[:, :1], min_dist_sq)
-    ittc = torch.where(both, ittc, 0.0)
-    return masked_mean(_max_over_neighbours(ittc), mask[:, 0])
+    ittc = _time_major(pairwise_inverse_ttc(pos - pos[:, :1], vel - vel[:, :1], min_dist_sq))
+    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype).unsqueeze(-1)))[..., 0]
+    return masked_mean((ittc * pair_mask).amax(dim=-1), mask[:, 0])
+
+
+def _rss_risk(safe_distance: Tensor, distance: Tensor, alpha: Tensor, beta: Tensor,
+              min_safe_distance: float = MIN_SAFE_DISTANCE) -> Tensor:
+    """``rss_risk`` with ``alpha`` and ``beta`` tensors broadcastable to the distances (the
+    fused R_lon / R_lat stacks both risks in a last dimension of size 2)."""
+    deficit = torch.relu(safe_distance - distance)
+    ratio = deficit / (beta * safe_distance.clamp(min=min_safe_distance))
+    return 1.0 - torch.pow(1.0 + ratio, -alpha)
 
 
 def rss_risk(safe_distance: Tensor, distance: Tensor, alpha: float, beta: float,
@@ -387,35 +572,23 @@ def rss_risk(safe_distance: Tensor, distance: Tensor, alpha: float, beta: float,
     ``d_safe`` is floored at ``min_safe_distance`` (m) in the denominator only: ``d_safe = 0``
     gives 0 for any non-negative distance and ~1 for overlapping agents (``d < 0``).
     """
-    deficit = torch.relu(safe_distance - distance)
-    ratio = deficit / (beta * safe_distance.clamp(min=min_safe_distance))
-    return 1.0 - torch.pow(1.0 + ratio, -alpha)
+    return _rss_risk(safe_distance, distance, _vector([alpha], distance),
+                     _vector([beta], distance), min_safe_distance)
 
 
-def _target_heading_frame(pos: Tensor, heading: Tensor) -> Tuple[Tensor, Tensor, Tensor, Tensor]:
-    """Neighbour offsets in the target's heading frame at each step.
-
-    Args:
-        pos: ``[B, A, T, 2]``.
-        heading: ``[B, A, T, 2]`` (cos, sin).
-
-    Returns:
-        lon, lat: ``[B, A-1, T]`` offsets of each neighbour along / left of the target's heading.
-        forward, left: ``[B, 1, T, 2]`` the target's unit heading and its left normal.
-    """
-    forward = unit_vectors(heading[:, :1])
-    left = torch.stack([-forward[..., 1], forward[..., 0]], dim=-1)
-    rel = pos[:, 1:] - pos[:, :1]
-    return dot2(rel, forward), dot2(rel, left), forward, left
+def _heading_frame(heading: Tensor) -> Tensor:
+    """``[..., 1, 2]`` headings (cos, sin) -> ``[..., 2, 2]`` rotation ``R = [f, l]`` with columns
+    the unit heading ``f`` and its left normal ``l = (-f_y, f_x)``: ``x @ R = (x . f, x . l)``
+    for ``[..., N, 2]`` row vectors ``x`` (a batched matmul, no broadcast over N)."""
+    forward = unit_vectors(heading).transpose(-1, -2)  # [..., 2, 1] (f_x, f_y)
+    left = forward.flip(-2) * _matrix([[-1.0], [1.0]], heading)  # (-f_y, f_x)
+    return torch.cat([forward, left], -1)
 
 
-def _half_extent_sum(agent_size: Optional[Tensor], column: int, like: Tensor) -> Tensor:
-    """``(s_0 + s_j) / 2`` of size column 0 (length) or 1 (width) as ``[B, A-1, 1]``; zeros
-    (centre distances) without sizes."""
-    if agent_size is None:
-        return torch.zeros_like(like[:, :, :1])
-    size = agent_size[..., column].to(like.dtype)
-    return (0.5 * (size[:, :1] + size[:, 1:])).unsqueeze(-1)
+def _half_extents(agent_size: Tensor, dtype: torch.dtype) -> Tensor:
+    """``[B, A, 2]`` (length, width) -> ``[B, 1, A, 2]``: ``(s_0 + s_j) / 2`` of both columns."""
+    size = agent_size.to(dtype)
+    return (0.5 * (size[:, :1] + size)).unsqueeze(1)
 
 
 def longitudinal_safe_distance(v_rear: Tensor, v_front: Tensor, reaction_time: float,
@@ -427,6 +600,91 @@ def longitudinal_safe_distance(v_rear: Tensor, v_front: Tensor, reaction_time: f
     d = (v_rear * rho + 0.5 * a_max * rho * rho + v_after * v_after / (2.0 * b_min)
          - v_front * v_front / (2.0 * b_max))
     return torch.relu(d)
+
+
+def lateral_safe_distance(v_i: Tensor, v_j: Tensor, rho_j: Tensor, j_is_vehicle: Tensor,
+                          reaction_time: float, a_lat_max: float, b_lat_min: float,
+                          margin: float) -> Tensor:
+    """RSS lateral ``d_y`` of appendix A, m.
+
+    ``d_y = mu' + [((v_i + v_i,rho) / 2 rho + v_i,rho^2 / (2 b'))
+                 - ((v_j + v_j,rho_eff) / 2 rho_eff - (v^veh_j,rho)^2 / (2 b'))]_+``
+    with ``v_i,rho = v_i + a' rho``, ``v_j,rho_eff = v_j - a' rho_eff`` and ``v^veh_j,rho`` the
+    latter for vehicles, 0 otherwise. Velocities are along the axis pointing from i to j (RSS's
+    convention with i = c1, j = c2): ``v_i > 0`` and ``v_j < 0`` mean moving toward each other.
+
+    Args:
+        v_i, v_j: lateral velocities, m/s (broadcastable).
+        rho_j: neighbour's reaction time ``rho_eff`` (s), broadcastable.
+        j_is_vehicle: bool or 0/1 float, broadcastable.
+    """
+    rho = reaction_time
+    v_i_after = v_i + a_lat_max * rho
+    v_j_after = v_j - a_lat_max * rho_j
+    v_j_after_veh = v_j_after * j_is_vehicle.to(v_j_after.dtype)
+    target_term = (v_i + v_i_after) * (0.5 * rho) + v_i_after * v_i_after / (2.0 * b_lat_min)
+    neighbour_term = (0.5 * (v_j + v_j_after) * rho_j
+                      - v_j_after_veh * v_j_after_veh / (2.0 * b_lat_min))
+    return margin + torch.relu(target_term - neighbour_term)
+
+
+def _rss_risks(rel_pos: Tensor, vel: Tensor, heading: Tensor, agent_type: Tensor,
+               agent_size: Optional[Tensor], reaction_time: float = _RSS.reaction_time,
+               reaction_time_ped: float = _RSS.reaction_time_ped, a_max: float = _RSS.a_max,
+               b_min: float = _RSS.b_min, b_max: float = _RSS.b_max,
+               alpha: float = _RSS.alpha, beta: float = _RSS.beta,
+               a_lat_max: float = _RSS.a_lat_max, b_lat_min: float = _RSS.b_lat_min,
+               lat_margin: float = _RSS.lat_margin, alpha_lat: float = _RSS.alpha_lat,
+               beta_lat: float = _RSS.beta_lat, lane_half_width: float = LANE_HALF_WIDTH,
+               alongside_window: float = ALONGSIDE_WINDOW,
+               softness: float = GATE_SOFTNESS) -> Tensor:
+    """The gated RSS risks ``gate_j(t) risk_j(t)`` of ``longitudinal_risk`` (channel 0) and
+    ``lateral_risk`` (channel 1) of the target against every agent slot, unmasked.
+
+    Args:
+        rel_pos: ``[B, T, A, 2]`` ``p_j - p_0`` (0 in the target's own slot j = 0), time-major.
+        vel: ``[B, T, A, 2]``.
+        heading: ``[B, T, 1, 2]`` the target's (cos, sin).
+        agent_type: ``[B, A]`` int.
+        agent_size: ``[B, A, 2]`` (length, width) in m, optional.
+
+    Returns:
+        ``[B, T, A, 2]`` in [0, 1); slot j = 0 (the target against itself) is finite, for the
+        caller to mask.
+    """
+    frame = _heading_frame(heading)  # [B, T, 2, 2]
+    offset = rel_pos @ frame  # [B, T, A, 2] (lon, lat) offsets in the target's heading frame
+    speed = vel @ frame  # speeds along / left of the target's heading
+    lon, lat = offset[..., :1], offset[..., 1:]  # [B, T, A, 1]
+    offset_abs = smooth_abs(offset)
+    abs_lon, abs_lat = offset_abs[..., :1], offset_abs[..., 1:]
+    # Gates: R_lon's ahead and in lane, R_lat's alongside (scalar constants per column: a
+    # per-channel constant vector broadcast over a short last dimension is slow in ONNX Runtime).
+    ahead = torch.sigmoid(lon / softness)
+    in_lane = torch.sigmoid((lane_half_width - abs_lat) / softness)
+    alongside = torch.sigmoid((alongside_window - abs_lon) / softness)
+    gate = torch.cat([ahead * in_lane, alongside], -1)
+    # Distances: (lon, |lat|), minus half the two lengths / widths when sizes are given.
+    distance = torch.cat([lon, abs_lat], -1)
+    if agent_size is not None:
+        distance = distance - _half_extents(agent_size, rel_pos.dtype)
+    kind = agent_type.unsqueeze(1).unsqueeze(-1)  # [B, 1, A, 1]
+    is_vehicle = (kind == 0).to(rel_pos.dtype)  # VEHICLE
+    forward_speed = torch.relu(speed[..., :1])  # [B, T, A, 1]; the target's is slot 0
+    safe_lon = longitudinal_safe_distance(forward_speed[:, :, :1], forward_speed * is_vehicle,
+                                          reaction_time, a_max, b_min, b_max)
+    side = torch.sign(lat)
+    lateral_speed = speed[..., 1:]
+    rho_j = torch.where(kind == 1, _vector([reaction_time_ped], rel_pos),  # PEDESTRIAN
+                        _vector([reaction_time], rel_pos))
+    safe_lat = lateral_safe_distance(side * lateral_speed[:, :, :1], side * lateral_speed, rho_j,
+                                     is_vehicle, reaction_time, a_lat_max, b_lat_min, lat_margin)
+    # One alpha / beta for both risks when they agree (the defaults): a scalar broadcasts fast.
+    alphas = [alpha] if alpha == alpha_lat else [alpha, alpha_lat]
+    betas = [beta] if beta == beta_lat else [beta, beta_lat]
+    risk = _rss_risk(torch.cat([safe_lon, safe_lat], -1), distance, _vector(alphas, rel_pos),
+                     _vector(betas, rel_pos))
+    return gate * risk
 
 
 def longitudinal_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
@@ -460,47 +718,13 @@ def longitudinal_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
     Returns:
         ``[B]`` in [0, 1).
     """
-    lon, lat, forward, _ = _target_heading_frame(pos, heading)
-    v_target = torch.relu(dot2(vel[:, :1], forward))  # [B, 1, T]
-    v_front = torch.relu(dot2(vel[:, 1:], forward))  # [B, A-1, T]
-    is_vehicle = (agent_type[:, 1:] == 0).unsqueeze(-1)  # VEHICLE
-    v_front = torch.where(is_vehicle, v_front, 0.0)
-    safe = longitudinal_safe_distance(v_target, v_front, reaction_time, a_max, b_min, b_max)
-    gap = lon - _half_extent_sum(agent_size, 0, lon)
-    risk = rss_risk(safe, gap, alpha, beta)
-    half = lane_half_width
-    ahead = torch.sigmoid(lon / softness)
-    in_lane = torch.sigmoid((half - smooth_abs(lat)) / softness)
-    gate = ahead * in_lane
-    both = mask[:, 1:] & mask[:, :1]
-    risk = torch.where(both, gate * risk, 0.0)
-    return masked_mean(_max_over_neighbours(risk), mask[:, 0])
-
-
-def lateral_safe_distance(v_i: Tensor, v_j: Tensor, rho_j: Tensor, j_is_vehicle: Tensor,
-                          reaction_time: float, a_lat_max: float, b_lat_min: float,
-                          margin: float) -> Tensor:
-    """RSS lateral ``d_y`` of appendix A, m.
-
-    ``d_y = mu' + [((v_i + v_i,rho) / 2 rho + v_i,rho^2 / (2 b'))
-                 - ((v_j + v_j,rho_eff) / 2 rho_eff - (v^veh_j,rho)^2 / (2 b'))]_+``
-    with ``v_i,rho = v_i + a' rho``, ``v_j,rho_eff = v_j - a' rho_eff`` and ``v^veh_j,rho`` the
-    latter for vehicles, 0 otherwise. Velocities are along the axis pointing from i to j (RSS's
-    convention with i = c1, j = c2): ``v_i > 0`` and ``v_j < 0`` mean moving toward each other.
-
-    Args:
-        v_i, v_j: lateral velocities, m/s (broadcastable).
-        rho_j: neighbour's reaction time ``rho_eff`` (s), broadcastable.
-        j_is_vehicle: bool, broadcastable.
-    """
-    rho = reaction_time
-    v_i_after = v_i + a_lat_max * rho
-    v_j_after = v_j - a_lat_max * rho_j
-    v_j_after_veh = torch.where(j_is_vehicle, v_j_after, 0.0)
-    target_term = 0.5 * (v_i + v_i_after) * rho + v_i_after * v_i_after / (2.0 * b_lat_min)
-    neighbour_term = (0.5 * (v_j + v_j_after) * rho_j
-                      - v_j_after_veh * v_j_after_veh / (2.0 * b_lat_min))
-    return margin + torch.relu(target_term - neighbour_term)
+    pos, vel, heading = _time_major(pos), _time_major(vel), _time_major(heading)
+    risk = _rss_risks(pos - pos[:, :, :1], vel, heading[:, :, :1], agent_type, agent_size,
+                      reaction_time=reaction_time, a_max=a_max, b_min=b_min, b_max=b_max,
+                      alpha=alpha, beta=beta, lane_half_width=lane_half_width,
+                      softness=softness)[..., 0]  # [B, T, A]
+    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype).unsqueeze(-1)))[..., 0]
+    return masked_mean((risk * pair_mask).amax(dim=-1), mask[:, 0])
 
 
 def lateral_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
@@ -524,33 +748,32 @@ def lateral_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
 
     Shapes as ``longitudinal_risk``; returns ``[B]`` in [0, 1).
     """
-    lon, lat, _, left = _target_heading_frame(pos, heading)
-    side = torch.sign(lat)
-    v_i = side * dot2(vel[:, :1], left)
-    v_j = side * dot2(vel[:, 1:], left)
-    neighbour_type = agent_type[:, 1:].unsqueeze(-1)
-    is_pedestrian = neighbour_type == 1  # PEDESTRIAN
-    is_vehicle = neighbour_type == 0  # VEHICLE
-    rho_j = torch.where(is_pedestrian, torch.full_like(v_j, reaction_time_ped),
-                        torch.full_like(v_j, reaction_time))
-    safe = lateral_safe_distance(v_i, v_j, rho_j, is_vehicle, reaction_time, a_lat_max,
-                                 b_lat_min, margin)
-    gap = smooth_abs(lat) - _half_extent_sum(agent_size, 1, lat)
-    risk = rss_risk(safe, gap, alpha, beta)
-    window = alongside_window
-    gate = torch.sigmoid((window - smooth_abs(lon)) / softness)
-    both = mask[:, 1:] & mask[:, :1]
-    risk = torch.where(both, gate * risk, 0.0)
-    return masked_mean(_max_over_neighbours(risk), mask[:, 0])
+    pos, vel, heading = _time_major(pos), _time_major(vel), _time_major(heading)
+    risk = _rss_risks(pos - pos[:, :, :1], vel, heading[:, :, :1], agent_type, agent_size,
+                      reaction_time=reaction_time, reaction_time_ped=reaction_time_ped,
+                      a_lat_max=a_lat_max, b_lat_min=b_lat_min, lat_margin=margin,
+                      alpha_lat=alpha, beta_lat=beta, alongside_window=alongside_window,
+                      softness=softness)[..., 1]  # [B, T, A]
+    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype).unsqueeze(-1)))[..., 0]
+    return masked_mean((risk * pair_mask).amax(dim=-1), mask[:, 0])
 
 
 # --------------------------------------------------------------------------------------------
 # global scene risk
 
 
-def _pair_difference(values: Tensor) -> Tensor:
-    """``[B, A, T]`` -> ``[B, A, A, T]`` with entry ``[i, j] = values_j - values_i``."""
-    return values.unsqueeze(1) - values.unsqueeze(2)
+def _conflict_per_step(ittc: Tensor, w: Tensor) -> Tensor:
+    """``R_mac``'s mean ITTC over the unordered pairs observed at each step: ``[B, T, A, A]``
+    ITTC of all ordered pairs (``_pair_inverse_ttc``), ``w [B, T, A, 1]`` 0/1 -> ``[B, T, 1]``.
+
+    ITTC is symmetric in (i, j) and 0 for i = j, so the sum over the ordered pairs of the
+    ``N`` observed agents is twice the sum over the unordered ones, divided by
+    ``2 * N (N - 1) / 2``; 0 for N < 2.
+    """
+    observed = w.sum(-2)  # N, [B, T, 1]
+    # sum_i w_i sum_j ITTC_ij w_j
+    total = ((ittc * w.transpose(-1, -2)).sum(-1, keepdim=True) * w).sum(-2)
+    return total / (observed * (observed - 1.0)).clamp(min=2.0)
 
 
 def multi_agent_conflict(pos: Tensor, vel: Tensor, mask: Tensor,
@@ -567,15 +790,17 @@ def multi_agent_conflict(pos: Tensor, vel: Tensor, mask: Tensor,
     Returns:
         ``[B]``.
     """
-    idx = torch.arange(pos.shape[1], device=pos.device)
-    upper = (idx.unsqueeze(1) < idx.unsqueeze(0)).unsqueeze(0).unsqueeze(-1)  # [1, A, A, 1]
-    ittc = _inverse_ttc_xy(_pair_difference(pos[..., 0]), _pair_difference(pos[..., 1]),
-                           _pair_difference(vel[..., 0]), _pair_difference(vel[..., 1]),
-                           min_dist_sq)  # each unordered pair once through ``upper``
-    both = mask.unsqueeze(1) & mask.unsqueeze(2) & upper
-    pair_count = both.sum([1, 2]).clamp(min=1).to(ittc.dtype)
-    per_step = torch.where(both, ittc, 0.0).sum([1, 2]) / pair_count  # [B, T]
-    return masked_mean(per_step, mask[:, 0])
+    ittc, _ = _pair_inverse_ttc(_time_major(torch.cat([pos, vel], -1)), min_dist_sq)
+    per_step = _conflict_per_step(ittc, _time_major(mask.to(pos.dtype).unsqueeze(-1)))
+    return masked_mean(per_step[..., 0], mask[:, 0])
+
+
+def _density_per_step(dist_sq: Tensor, pair_mask: Tensor, radius: float,
+                      softness: float) -> Tensor:
+    """``R_ad``'s soft count per area at each step: squared distances to the target and
+    ``_target_pair_mask`` ``[B, T, A, 1]`` -> ``[B, T, 1]``."""
+    inside = torch.sigmoid((radius * radius - dist_sq) / (2.0 * radius * softness))
+    return (inside * pair_mask).sum(dim=-2) / (math.pi * radius * radius)
 
 
 def agent_density(pos: Tensor, mask: Tensor, radius: float,
@@ -592,16 +817,17 @@ def agent_density(pos: Tensor, mask: Tensor, radius: float,
     Returns:
         ``[B]``.
     """
-    rel = pos[:, 1:] - pos[:, :1]
-    inside = torch.sigmoid((radius * radius - dot2(rel, rel)) / (2.0 * radius * softness))
-    both = mask[:, 1:] & mask[:, :1]
-    count = torch.where(both, inside, 0.0).sum(dim=1)  # [B, T]
-    return masked_mean(count / (math.pi * radius * radius), mask[:, 0])
+    rel = pos - pos[:, :1]
+    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype).unsqueeze(-1)))
+    per_step = _density_per_step(_time_major(dot2(rel, rel, keepdim=True)), pair_mask, radius,
+                                 softness)
+    return masked_mean(per_step[..., 0], mask[:, 0])
 
 
 def mean_over_neighbours(per_agent: Tensor, defined: Tensor) -> Tensor:
-    """Mean of ``per_agent [B, A]`` over neighbours 1..A-1 where ``defined [B, A]``; 0 if none."""
-    return masked_mean(per_agent[:, 1:], defined[:, 1:])
+    """Mean of ``per_agent [B, A, ...]`` over neighbours 1..A-1 where ``defined`` (same shape);
+    0 if none. ``[B, ...]``."""
+    return masked_mean(per_agent[:, 1:], defined[:, 1:], dim=1)
 
 
 def neighborhood_instability(vel: Tensor, mask: Tensor, dt: float) -> Tensor:
@@ -621,6 +847,30 @@ def neighborhood_instability(vel: Tensor, mask: Tensor, dt: float) -> Tensor:
 
 # --------------------------------------------------------------------------------------------
 # modules
+
+# The fused intrinsic metrics of ``TailMetrics.forward``. The target's per-step series share one
+# ``[B, T-1, 11]`` tensor over the step pairs (t-1, t) (the T-2 second differences are padded to
+# T-1 with an unobserved first entry); each channel has one of three validities: 0, steps t-1
+# and t observed; 1, steps t-2, t-1 and t; 2, lags tau-1 and tau both have a pair.
+_STEP_CHANNELS = (
+    ("a_x", 0), ("a_y", 0), ("rate_vd", 0), ("omega", 0), ("kappa", 0),
+    ("jerk_x", 1), ("jerk_y", 1), ("rate_vd_change", 1), ("alpha", 1), ("kappa_change", 1),
+    ("gamma_change", 2),
+)  # rate_vd_change is unused: the second differences are taken of all five first channels
+# Each metric in METRIC_NAMES order: its per-step quantity from the channels (``square``: sum of
+# squares; ``smooth_abs``: smooth_abs of the one channel; ``value``: the channel as is) and whether
+# its masked mean is then ``safe_sqrt``'d (an rms).
+_INTRINSIC_METRICS = (
+    ("C_v", "square", ("a_x", "a_y"), True),
+    ("C_j", "square", ("jerk_x", "jerk_y"), True),
+    ("C_omega", "square", ("omega",), True),
+    ("C_alpha", "square", ("alpha",), True),
+    ("C_vd", "square", ("rate_vd",), True),
+    ("C_kappa", "value", ("kappa",), False),
+    ("C_dkappa", "smooth_abs", ("kappa_change",), False),
+    ("C_dgamma", "smooth_abs", ("gamma_change",), False),
+)
+assert tuple(m[0] for m in _INTRINSIC_METRICS) == METRIC_NAMES[:NUM_INTRINSIC]
 
 
 def _check_inputs(hist: Tensor, hist_mask: Tensor, agent_type: Tensor,
@@ -651,6 +901,13 @@ class TailMetrics(nn.Module):
     No learnable parameters. Constants: ``cfg.neighbor_radius`` (R of ``R_ad``) and ``cfg.rss``
     (RSS distances and risk functions); the surrogate constants are keyword arguments with the
     module-level defaults documented above.
+
+    ``forward`` computes the same values as the per-metric functions, fused for an exported
+    graph of few nodes (see the module docstring): the shared per-step series are computed
+    once, the intrinsic metrics' series are reduced by one masked mean (``_STEP_CHANNELS``,
+    ``_INTRINSIC_METRICS``), the target's ITTC and distances are column 0 of ``R_mac``'s
+    all-pairs tensors, R_lon and R_lat share their frame and risk function, and the per-step
+    interactive series share one masked mean.
     """
 
     def __init__(self, cfg: SAMLConfig, dt: float, min_speed: float = MIN_SPEED,
@@ -688,6 +945,25 @@ class TailMetrics(nn.Module):
         self.lane_half_width = float(lane_half_width)
         self.alongside_window = float(alongside_window)
         self.gate_softness = float(gate_softness)
+        # Constant tables of the fused intrinsic metrics (plain lists; tensors are made in
+        # forward, in the input's dtype).
+        channel = {name: i for i, (name, _) in enumerate(_STEP_CHANNELS)}
+        n_ch, n_m = len(_STEP_CHANNELS), len(_INTRINSIC_METRICS)
+        plan = [(kind, [channel[c] for c in chans], rms)
+                for _, kind, chans, rms in _INTRINSIC_METRICS]
+        self.squares = _selection([(c, m) for m, (kind, chans, _) in enumerate(plan)
+                                   if kind != "value" for c in chans], n_ch, n_m)
+        self.values = _selection([(c, m) for m, (kind, chans, _) in enumerate(plan)
+                                  if kind == "value" for c in chans], n_ch, n_m)
+        validity = [{_STEP_CHANNELS[c][1] for c in chans} for _, chans, _ in plan]
+        assert all(len(v) == 1 for v in validity), "a metric's channels share one validity"
+        self.metric_validity = _selection([(min(v), m) for m, v in enumerate(validity)], 3, n_m)
+        # x / sqrt(scale x + eps): smooth_abs from the square (1, ABS_EPS), safe_sqrt
+        # (1, SQRT_EPS), or the identity (0, 1).
+        self.step_scale = [1.0 if kind == "smooth_abs" else 0.0 for kind, _, _ in plan]
+        self.step_eps = [ABS_EPS if kind == "smooth_abs" else 1.0 for kind, _, _ in plan]
+        self.mean_scale = [1.0 if rms else 0.0 for _, _, rms in plan]
+        self.mean_eps = [SQRT_EPS if rms else 1.0 for _, _, rms in plan]
 
     def forward(self, hist: Tensor, hist_mask: Tensor, agent_type: Tensor,
                 agent_size: Optional[Tensor] = None) -> Tensor:
@@ -705,38 +981,63 @@ class TailMetrics(nn.Module):
         """
         if not torch.jit.is_tracing():  # shapes are fixed in a trace; checks would only warn
             _check_inputs(hist, hist_mask, agent_type, agent_size)
-        mask = hist_mask != 0
+        mask = hist_mask if hist_mask.dtype == torch.bool else hist_mask != 0
+        observed = mask.unsqueeze(-1)  # [B, A, T, 1]
         # Padded entries may hold anything (zeros by contract); zeroing them keeps every
-        # function's value and gradient finite.
-        hist = torch.where(mask.unsqueeze(-1), hist, 0.0)
-        pos, vel, heading = hist[..., 0:2], hist[..., 2:4], hist[..., 4:6]
-        v0, m0, h0 = vel[:, 0], mask[:, 0], heading[:, 0]
+        # function's value and gradient finite, so that masks can be multiplied in.
+        hist = torch.where(observed, hist, 0.0)
+        w = observed.to(hist.dtype)  # [B, A, T, 1] 0/1
+        vel = hist[..., 2:4]
         dt = self.dt
 
-        c_v_all = velocity_volatility(vel, mask, dt)  # [B, A]
-        cv_defined = (mask[..., 1:] & mask[..., :-1]).any(dim=-1)
-        metrics = [
-            c_v_all[:, 0],
-            acceleration_instability(v0, m0, dt),
-            heading_volatility(h0, m0, dt),
-            rotational_instability(h0, m0, dt),
-            direction_volatility(v0, m0, dt, self.min_speed),
-            curvature_intensity(v0, m0, dt, self.min_speed),
-            curvature_volatility(v0, m0, dt, self.min_speed),
-            autocovariance_fluctuation(v0, m0),
-            inverse_ttc(pos, vel, mask, self.min_dist_sq),
-            longitudinal_risk(pos, vel, heading, mask, agent_type, agent_size,
-                              self.reaction_time, self.a_max, self.b_min, self.b_max,
-                              self.alpha, self.beta, self.lane_half_width, self.gate_softness),
-            lateral_risk(pos, vel, heading, mask, agent_type, agent_size,
-                         self.reaction_time, self.reaction_time_ped, self.a_lat_max,
-                         self.b_lat_min, self.lat_margin, self.alpha_lat, self.beta_lat,
-                         self.alongside_window, self.gate_softness),
-            multi_agent_conflict(pos, vel, mask, self.min_dist_sq),
-            agent_density(pos, mask, self.radius, self.density_softness),
-            mean_over_neighbours(c_v_all, cv_defined),
-        ]
-        return torch.stack(metrics, dim=-1)
+        # Intrinsic: the target's per-step series (_STEP_CHANNELS), one masked mean.
+        acc = _difference(vel, dt)  # [B, A, T-1, 2]
+        pair_valid = _both_observed(w, time_dim=-2)  # [B, A, T-1, 1]
+        c_v = safe_sqrt(masked_mean(dot2(acc, acc, keepdim=True), pair_valid, dim=-2))  # R_ni
+        v0 = vel[:, 0]
+        speed_sq = dot2(v0, v0, keepdim=True)  # [B, T, 1]
+        gates = speed_gate(speed_sq, self.min_speed)
+        rates = _angular_rates(hist[:, 0, :, 2:6], gates, dt, 2)  # [B, T-1, 2] C_vd's, omega
+        kappa = _curvature(v0[:, 1:], acc[:, 0], speed_sq[:, 1:], gates[:, 1:])  # [B, T-1, 1]
+        steps = torch.cat([acc[:, 0], rates, kappa], -1)  # [B, T-1, 5]
+        # (x[t] - x[t-1]) / dt, the second differences; the first entry is never valid.
+        changes = (steps - _previous_step(steps)) / dt  # [B, T-1, 5]
+        gamma, pair_count = _autocovariance(v0, w[:, 0])
+        gamma_change, gamma_valid = _autocovariance_change(gamma, pair_count)  # [B, T-1]
+        valid = pair_valid[:, 0]  # [B, T-1, 1]
+        validity = torch.cat([valid, valid * _previous_step(valid), gamma_valid.unsqueeze(-1)],
+                             -1)  # [B, T-1, 3]
+        x = torch.cat([steps, changes, gamma_change.unsqueeze(-1)], -1)  # [B, T-1, 11]
+        per_step = (x * x) @ _matrix(self.squares, hist) + x @ _matrix(self.values, hist)
+        per_step = per_step / torch.sqrt(per_step * _vector(self.step_scale, hist)
+                                         + _vector(self.step_eps, hist))  # [B, T-1, 8]
+        per_step_valid = validity @ _matrix(self.metric_validity, hist)  # [B, T-1, 8]
+        means = masked_mean(per_step, per_step_valid, dim=1)  # [B, 8]
+        intrinsic = means / torch.sqrt(means * _vector(self.mean_scale, hist)
+                                       + _vector(self.mean_eps, hist))
+
+        # Interactive, time-major: the target's pair ITTC and distance are column 0 of R_mac's
+        # all pairs.
+        hist_t, w_t = _time_major(hist), _time_major(w)  # [B, T, A, 6], [B, T, A, 1]
+        ittc, dist_sq = _pair_inverse_ttc(hist_t[..., 0:4], self.min_dist_sq)  # [B, T, A, A]
+        target_pairs = _target_pair_mask(w_t)  # [B, T, A, 1]
+        pos_t = hist_t[..., 0:2]
+        risks = _rss_risks(pos_t - pos_t[:, :, :1], hist_t[..., 2:4], hist_t[:, :, :1, 4:6],
+                           agent_type, agent_size, reaction_time=self.reaction_time,
+                           reaction_time_ped=self.reaction_time_ped, a_max=self.a_max,
+                           b_min=self.b_min, b_max=self.b_max, alpha=self.alpha,
+                           beta=self.beta, a_lat_max=self.a_lat_max, b_lat_min=self.b_lat_min,
+                           lat_margin=self.lat_margin, alpha_lat=self.alpha_lat,
+                           beta_lat=self.beta_lat, lane_half_width=self.lane_half_width,
+                           alongside_window=self.alongside_window, softness=self.gate_softness)
+        pair_risks = torch.cat([ittc[..., :1], risks], -1) * target_pairs  # [B, T, A, 3]
+        density = _density_per_step(dist_sq[..., :1], target_pairs, self.radius,
+                                    self.density_softness)
+        per_step = torch.cat([pair_risks.amax(dim=2),  # R_ittc, R_lon, R_lat
+                              _conflict_per_step(ittc, w_t), density], -1)  # [B, T, 5]
+        interactive = masked_mean(per_step, w[:, 0], dim=-2)  # [B, 5]
+        r_ni = mean_over_neighbours(c_v, pair_valid.sum(-2) > 0.5)  # [B, 1]
+        return torch.cat([intrinsic, interactive, r_ni], -1)
 
 
 class MetricNormalizer(nn.Module):

@@ -592,6 +592,100 @@ def test_scripted_traced_and_onnx_match_eager(tmp_path):
     torch.testing.assert_close(torch.from_numpy(got), module(*three), rtol=1e-4, atol=1e-4)
 
 
+def _fused_cases():
+    """Random scenes with every kind of padding, a one-step agent, an all-padded neighbour,
+    standing agents and no neighbours, float64, with and without agent sizes."""
+    rng = np.random.default_rng(11)
+    cases = []
+    for num_agents, steps in ((1, T), (2, T), (6, T), (6, 8)):
+        hist = random_scene(int(rng.integers(100)), max(num_agents, 3), steps)[0]
+        hist = hist[:, :num_agents].double()
+        mask = torch.ones(1, num_agents, steps, dtype=torch.bool)
+        if num_agents > 1:
+            mask[0, 0, :2] = False  # target appears late
+            mask[0, 1, -3:] = False
+        if num_agents > 2:
+            mask[0, 2] = False  # all padded
+            mask[0, 3, 4] = False  # a hole
+            mask[0, 4] = False
+            mask[0, 4, 5] = True  # one step
+            hist[0, 5, :, 2:4] = 0.0  # standing
+        types = torch.tensor([[VEHICLE, PEDESTRIAN, 2, VEHICLE, PEDESTRIAN, 2][:num_agents]])
+        size = torch.tensor(rng.uniform(1.0, 5.0, (1, num_agents, 2)))
+        cases += [(hist, mask, types, None), (hist, mask, types, size)]
+    return cases
+
+
+def _metrics_by_function(hist, mask, types, size):
+    """The 14 metrics from the per-metric functions, on ``hist`` zeroed at padded entries."""
+    hist = torch.where(mask.unsqueeze(-1), hist, 0.0)
+    pos, vel, heading = hist[..., 0:2], hist[..., 2:4], hist[..., 4:6]
+    v0, m0, h0 = vel[:, 0], mask[:, 0], heading[:, 0]
+    return torch.stack([
+        tm.velocity_volatility(v0, m0, DT), tm.acceleration_instability(v0, m0, DT),
+        tm.heading_volatility(h0, m0, DT), tm.rotational_instability(h0, m0, DT),
+        tm.direction_volatility(v0, m0, DT), tm.curvature_intensity(v0, m0, DT),
+        tm.curvature_volatility(v0, m0, DT), tm.autocovariance_fluctuation(v0, m0),
+        tm.inverse_ttc(pos, vel, mask), tm.longitudinal_risk(pos, vel, heading, mask, types, size),
+        tm.lateral_risk(pos, vel, heading, mask, types, size),
+        tm.multi_agent_conflict(pos, vel, mask), tm.agent_density(pos, mask, 30.0),
+        tm.neighborhood_instability(vel, mask, DT),
+    ], -1)
+
+
+@pytest.mark.parametrize("case", range(8))
+def test_fused_module_equals_the_per_metric_functions(case):
+    """TailMetrics.forward fuses the metrics for a small exported graph; values and gradients
+    are those of the per-metric functions (to float64 rounding: sums run in another order)."""
+    hist, mask, types, size = _fused_cases()[case]
+    module = TailMetrics(SAMLConfig(), DT)
+    weights = torch.linspace(0.5, 2.0, len(METRIC_NAMES), dtype=torch.float64)
+    results = []
+    for fn in (lambda h: module(h, mask, types, size),
+               lambda h: _metrics_by_function(h, mask, types, size)):
+        h = hist.clone().requires_grad_(True)
+        out = fn(h)
+        (grad,) = torch.autograd.grad((out * weights).sum(), h)
+        results.append((out.detach(), grad))
+    (fused, fused_grad), (ref, ref_grad) = results
+    torch.testing.assert_close(fused, ref, rtol=1e-9, atol=1e-12)
+    torch.testing.assert_close(fused_grad, ref_grad, rtol=1e-9, atol=1e-9)
+    if mask.shape[1] > 2:
+        assert (ref[0, :NUM_INTRINSIC] > 0).all() and (ref[0, NUM_INTRINSIC:] > 0).sum() >= 4
+
+
+def test_exported_graph_is_small_and_runs_for_any_agent_count(tmp_path):
+    """Batch-1 ORT latency of the metrics is dominated by per-node overhead: keep the optimised
+    graph small (508 nodes before the fused forward), in the standard ONNX domain, and valid for
+    a target alone (A = 1: no neighbour slot to take the max over)."""
+    ort = pytest.importorskip("onnxruntime")
+    onnx = pytest.importorskip("onnx")
+    module = TailMetrics(SAMLConfig(), DT).eval()
+    hist, mask, types = random_scene(9, num_agents=5, steps=T)
+    size = torch.full((1, 5, 2), 2.0)
+    path, optimised = tmp_path / "tail_metrics.onnx", tmp_path / "tail_metrics.opt.onnx"
+    names = ["hist", "hist_mask", "agent_type", "agent_size"]
+    torch.onnx.export(module, (hist, mask, types, size), str(path), dynamo=False, opset_version=17,
+                      input_names=names, output_names=["metrics"],
+                      dynamic_axes={**{n: {0: "batch", 1: "agents"} for n in names},
+                                    "metrics": {0: "batch"}})
+    options = ort.SessionOptions()
+    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    options.optimized_model_filepath = str(optimised)
+    options.log_severity_level = 3  # not the warning that the saved graph is machine-specific
+    session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+    assert {n.domain for n in onnx.load(str(path)).graph.node} <= {""}
+    num_nodes = len(onnx.load(str(optimised)).graph.node)
+    assert num_nodes < 300, f"TailMetrics exports to {num_nodes} nodes after ORT optimisation"
+    for num_agents in (1, 2):
+        h, m, t = (x[:, :num_agents] for x in random_scene(10, num_agents=3, steps=T))
+        z = torch.full((1, num_agents, 2), 2.0)
+        feeds = {"hist": h.numpy(), "hist_mask": m.numpy(), "agent_type": t.numpy(),
+                 "agent_size": z.numpy()}
+        got = session.run(None, feeds)[0]
+        torch.testing.assert_close(torch.from_numpy(got), module(h, m, t, z), rtol=1e-4, atol=1e-4)
+
+
 # --------------------------------------------------------------------------------------------
 # normaliser
 
