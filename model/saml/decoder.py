@@ -49,6 +49,7 @@ class MultimodalDecoder(nn.Module):
         profile = cfg.profile_obj
         self.d_model = d
         self.future_steps = profile.future_steps
+        self.num_modes = cfg.num_modes
         self.dt = profile.dt
         self.step_embedding = nn.Parameter(torch.randn(self.future_steps, d) * 0.1)
         self.init_state = nn.Sequential(nn.Linear(d, d), nn.Tanh())
@@ -63,15 +64,15 @@ class MultimodalDecoder(nn.Module):
     def offsets_and_scales(self, f_v: Tensor) -> tuple[Tensor, Tensor]:
         """``F_v [B, K, D]`` -> (offsets ``[B, K, Tf, 2]`` metres from the CV prior, Laplace
         scales ``[B, K, Tf, 2]`` metres)."""
-        b, k = f_v.shape[0], f_v.shape[1]
-        flat = f_v.reshape(b * k, self.d_model)
-        steps = self.step_embedding[None].expand(b * k, self.future_steps, self.d_model)
-        x = torch.cat([steps, flat[:, None].expand(b * k, self.future_steps, self.d_model)], -1)
+        k, tf = self.num_modes, self.future_steps  # ints: constant reshapes in the exported graph
+        flat = f_v.flatten(0, 1)  # [B*K, D]
+        x = torch.cat([self.step_embedding[None].expand(flat.shape[0], tf, self.d_model),
+                       flat[:, None].expand(-1, tf, -1)], -1)
         h0 = self.init_state(flat)[None]  # [1, B*K, D]
         out, _ = self.gru(x, h0)  # [B*K, Tf, D]
-        velocity_residual = self.offset_head(out).reshape(b, k, self.future_steps, 2)  # m/s
+        velocity_residual = self.offset_head(out).reshape(-1, k, tf, 2)  # [B, K, Tf, 2] m/s
         offsets = torch.cumsum(velocity_residual, dim=2) * self.dt
-        scales = F.softplus(self.scale_head(out)).reshape(b, k, self.future_steps, 2) + MIN_SCALE
+        scales = F.softplus(self.scale_head(out)).reshape(-1, k, tf, 2) + MIN_SCALE
         return offsets, scales
 
     def forward(self, f_v: Tensor, v0: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:

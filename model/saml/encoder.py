@@ -83,8 +83,7 @@ def lane_local_frame(lanes: Tensor, lane_mask: Tensor) -> tuple[Tensor, Tensor]:
     """
     m = as_float_mask(lane_mask)
     anchor = lanes[:, :, 0]  # [B, L, 2]
-    last = gather_steps(lanes.reshape(-1, lanes.shape[2], 2),
-                        last_valid_index(lane_mask.reshape(-1, lanes.shape[2]))).reshape(anchor.shape)
+    last = last_valid(lanes, lane_mask)  # [B, L, 2]
     d = last - anchor
     norm = torch.sqrt((d * d).sum(-1, keepdim=True) + DIRECTION_EPS)
     degenerate = (norm < 1e-2).to(lanes.dtype)
@@ -97,16 +96,18 @@ def lane_local_frame(lanes: Tensor, lane_mask: Tensor) -> tuple[Tensor, Tensor]:
     return local * m[..., None], pose * any_valid(lane_mask, dim=-1)[..., None]
 
 
-def last_valid_index(mask: Tensor) -> Tensor:
-    """``[N, T]`` mask -> ``[N]`` long, index of the last valid step (0 if none is valid)."""
-    steps = torch.arange(mask.shape[-1], device=mask.device, dtype=torch.float32)
-    return (as_float_mask(mask) * (steps + 1.0)).argmax(dim=-1)
+def last_valid(x: Tensor, mask: Tensor) -> Tensor:
+    """``x [..., T, H]`` at each row's last valid step of ``mask [..., T]`` -> ``[..., H]``;
+    zeros for a row with no valid step (those rows are masked wherever they are used).
 
-
-def gather_steps(x: Tensor, index: Tensor) -> Tensor:
-    """``[N, T, H]`` sequence, ``[N]`` indices -> ``[N, H]`` (``x[n, index[n]]``)."""
-    idx = index.reshape(-1, 1, 1).expand(x.shape[0], 1, x.shape[2])
-    return x.gather(1, idx)[:, 0]  # not squeeze(1): on a dynamic axis it exports as an If node
+    A one-hot product rather than an index gather: the exported graph then has no index
+    arithmetic on dynamic shapes (at batch 1 its CPU time is mostly per-node overhead), and the
+    selected value is exact (``x`` is finite: padded entries are zeros).
+    """
+    m = as_float_mask(mask)
+    later = m.sum(-1, keepdim=True) - m.cumsum(-1)  # valid steps after t
+    one_hot = m * (later < 0.5).to(m.dtype)
+    return (x * one_hot[..., None]).sum(-2)
 
 
 def masked_mean(x: Tensor, mask: Tensor, dim: int) -> Tensor:
@@ -130,7 +131,7 @@ class SequenceGRU(nn.Module):
     def forward(self, x: Tensor, mask: Tensor) -> tuple[Tensor, Tensor]:
         h0 = torch.zeros(1, x.shape[0], self.hidden, dtype=x.dtype, device=x.device)
         out, _ = self.gru(x, h0)
-        return out, gather_steps(out, last_valid_index(mask))
+        return out, last_valid(out, mask)
 
 
 class TemporalTransformerLayer(nn.Module):
@@ -214,12 +215,10 @@ class InteractionAwareEncoder(nn.Module):
         does not depend on the frame the points are given in: a static map's segments can be
         encoded once, in any frame, and reused for every target and frame (``lane_shapes`` is
         the expensive part of the lane path; the per-target pose encoding is cheap)."""
-        b, n_lanes, n_points = lanes.shape[0], lanes.shape[1], lanes.shape[2]
         local, _ = lane_local_frame(lanes, lane_mask)
         x = self.lane_input(lane_point_features(local, lane_mask))
-        flat_mask = lane_mask.reshape(b * n_lanes, n_points)
-        _, last = self.lane_gru(x.reshape(b * n_lanes, n_points, self.d_model), flat_mask)
-        return last.reshape(b, n_lanes, self.d_model)
+        _, last = self.lane_gru(x.flatten(0, 1), lane_mask.flatten(0, 1))
+        return last.reshape_as(x[:, :, 0])
 
     def encode_lanes(self, lanes: Tensor, lane_mask: Tensor,
                      shapes: Tensor | None = None) -> tuple[Tensor, Tensor]:
@@ -244,13 +243,13 @@ class InteractionAwareEncoder(nn.Module):
         for layer in self.temporal:
             x = layer(x, mask)
         x = self.temporal_norm(x)
-        return gather_steps(x, last_valid_index(mask))
+        return last_valid(x, mask)
 
     def _encode_neighbours(self, emb: Tensor, mask: Tensor) -> Tensor:
         """``[B, N, T, D]``, ``[B, N, T]`` -> ``F_n [B, N, D]``."""
-        b, n, t = emb.shape[0], emb.shape[1], emb.shape[2]
-        _, last = self.neighbour_gru(emb.reshape(b * n, t, self.d_model), mask.reshape(b * n, t))
-        return last.reshape(b, n, self.d_model)
+        # flatten / reshape_as export to fewer shape nodes than reshapes to computed sizes
+        _, last = self.neighbour_gru(emb.flatten(0, 1), mask.flatten(0, 1))
+        return last.reshape_as(emb[:, :, 0])
 
     def forward(self, hist: Tensor, hist_mask: Tensor, agent_type: Tensor, agent_size: Tensor,
                 lane_feat: Tensor, lane_valid: Tensor) -> tuple[Tensor, Tensor]:
@@ -283,10 +282,7 @@ class InteractionAwareEncoder(nn.Module):
     def _last_position(hist: Tensor, hist_mask: Tensor) -> Tensor:
         """``[B, A, T, 6]``, ``[B, A, T]`` -> ``[B, A, 2]`` scaled xy at each agent's last
         observed step (zeros for an empty slot)."""
-        b, a, t, f = hist.shape
-        index = last_valid_index(hist_mask.reshape(b * a, t))
-        last = gather_steps(hist.reshape(b * a, t, f), index)
-        return last[:, 0:2].reshape(b, a, 2) / POSITION_SCALE
+        return last_valid(hist[..., 0:2], hist_mask) / POSITION_SCALE
 
     @staticmethod
     def _role(table: Tensor, is_neighbour: Tensor) -> Tensor:

@@ -265,13 +265,12 @@ class MetaMemory(nn.Module):
         """
         if not torch.jit.is_tracing():  # a trace fixes the shapes of its example inputs
             self._check_forward_inputs(f_m, z_i, z_r, ti)
-        b, k, _ = f_m.shape
+        k = f_m.shape[1]
 
         # Cloned so that an in-place momentum_update before backward leaves this graph intact.
         memory = self.memory.to(f_m.dtype).clone()
-        h = torch.cat([f_m, z_i.unsqueeze(1).expand(b, k, z_i.shape[-1]),
-                       z_r.unsqueeze(1).expand(b, k, z_r.shape[-1]),
-                       ti.reshape(b, 1, 1).expand(b, k, 1)], dim=-1)  # [B, K, D + 2 Dl + 1]
+        h = torch.cat([f_m, z_i.unsqueeze(1).expand(-1, k, -1), z_r.unsqueeze(1).expand(-1, k, -1),
+                       ti[:, None, None].expand(-1, k, 1)], dim=-1)  # [B, K, D + 2 Dl + 1]
         g = torch.softmax(self.phi_m(h), dim=-1)  # [B, K, C]
         s = cosine_similarity(f_m, memory, self.tau)  # [B, K, C]
         if self.use_csm:
