@@ -68,6 +68,25 @@ def _time(fn, runs: int, warmup: int) -> dict[str, float]:
     return _percentiles(out)
 
 
+def onnx_node_counts(path: str) -> dict[str, int]:
+    """Nodes of each graph of an ONNX export after ONNX Runtime's full graph optimisation (what
+    runs per call; at batch 1 on the CPU the per-node overhead is a large part of the latency)."""
+    import onnx
+    import onnxruntime as ort
+
+    from model.export.exporter import read_manifest
+
+    counts = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for role, f in read_manifest(Path(path))["files"].items():
+            so = ort.SessionOptions()
+            so.log_severity_level = 3  # the "hardware-specific optimised model" warning
+            so.optimized_model_filepath = str(Path(tmp) / f"{role}.onnx")
+            ort.InferenceSession(str(Path(path).parent / f["file"]), so, providers=["CPUExecutionProvider"])
+            counts[role] = len(onnx.load(so.optimized_model_filepath).graph.node)
+    return counts
+
+
 def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_spec: str | None) -> dict[str, Any]:
     """Measure one backend in this process (called in a subprocess)."""
     import torch
@@ -92,6 +111,8 @@ def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_
     res["predict"] = {"1": _time(lambda: p.predict(scene, [target]), runs, warmup)}
     res["threads"] = {"torch_intra_op": torch.get_num_threads(), "ort_intra_op": threads, "ort_inter_op": 1,
                       "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS")}
+    if backend == "onnx":
+        res["onnx_nodes"] = onnx_node_counts(path)
     res["scene"] = {"agents": int(sample.hist_mask.any(-1).sum()), "lanes": int(sample.lane_mask.any(-1).sum()),
                     "lane_points": int(sample.lane_mask.shape[1])}
     return res
@@ -149,6 +170,7 @@ def run_bench(checkpoint: str, out_json: str | None = None, runs: int = 200, war
         "ratio_to_torch": {b: {n: round(r["cached"][n]["p50_ms"] / results["torch"]["cached"][n]["p50_ms"], 3)
                                for n in r["cached"]} for b, r in results.items()} if "torch" in results else {},
         "threads": {b: r["threads"] for b, r in results.items()},
+        **({"onnx_nodes": results["onnx"]["onnx_nodes"]} if "onnx" in results else {}),
         "scene": {**next(iter(results.values()))["scene"], "source": scene or "typical (SPEC §6)"},
         "runs": runs, "warmup": warmup, "checkpoint": checkpoint,
     }
@@ -175,6 +197,9 @@ def format_report(r: dict[str, Any]) -> str:
             lines.append(f"| {b} | {path} | " + " | ".join(cells) + f" | {ratio} |")
     for b, e in r["predict_end_to_end"].items():
         lines.append(f"predict() end to end, batch 1, {b}: p50 {e['1']['p50_ms']:.2f} ms, p99 {e['1']['p99_ms']:.2f} ms")
+    if "onnx_nodes" in r:
+        lines.append("onnx graph nodes after ORT optimisation: "
+                     + ", ".join(f"{role} {n}" for role, n in r["onnx_nodes"].items()))
     lines.append(f"default backend: {r['default']} (lowest cached p50 at batch 1); threads: "
                  + json.dumps(next(iter(r["threads"].values()))))
     return "\n".join(lines)

@@ -197,3 +197,13 @@ def test_backends_match_eager_on_simulated_windows(predictors, sumo_windows, bac
     for rows in (sumo_windows[:1], sumo_windows[:16]):
         batch = collate(rows)
         compare(predictors["torch"].run_batch(batch), predictors[backend].run_batch(batch))
+
+
+def test_node_counts_cover_every_graph_and_the_cache_saves_the_lane_encoder(trained):
+    from model.export.bench import onnx_node_counts
+
+    root, _ = trained
+    counts = onnx_node_counts(str(root / "m.onnx"))
+    assert set(counts) == {"full", "mc", "lane_shapes", "cached"}
+    assert all(n > 0 for n in counts.values())
+    assert counts["cached"] < counts["full"] < counts["mc"]
