@@ -11,7 +11,9 @@ at batch 1, 8 and 32, and times one forward ``--runs`` times after ``--warmup`` 
   tracks, the cached graph, conversion back to the world frame).
 
 Separate processes matter: PyTorch's idle OpenMP threads slow ONNX Runtime down when both live
-in one process. The default backend is the one with the lowest cached p50 at batch 1.
+in one process. The default backend is the one with the lowest cached p50 at batch 1. For ONNX
+the report also gives each graph's node count after ONNX Runtime's optimisation
+(``onnx_nodes``): at batch 1 the per-node overhead is a large share of the latency.
 """
 
 from __future__ import annotations
