@@ -37,7 +37,7 @@ from typing import Iterator
 import numpy as np
 
 from model.config import Profile
-from model.data.windows import SPLITS, check_split, cut_windows, group_rows
+from model.data.windows import SPLITS, check_split, cut_windows, group_rows, parse_number
 from model.scene import AgentTrack, Scene
 
 SOURCE = "ethucy"
@@ -45,16 +45,6 @@ SCENES: tuple[str, ...] = ("eth", "hotel", "univ", "zara1", "zara2")
 FRAMES_PER_ANNOTATION = 10
 ANNOTATION_SECONDS = 0.4
 FIELDS = ("frame", "ped_id", "x", "y")
-
-
-def _number(path: Path, line: int, field: str, text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ValueError(f"{path}:{line}: field {field!r}: {text!r} is not a number") from None
-    if not np.isfinite(value):
-        raise ValueError(f"{path}:{line}: field {field!r}: {text!r} is not finite")
-    return value
 
 
 def read_rows(path: str | Path) -> dict[str, np.ndarray]:
@@ -70,7 +60,7 @@ def read_rows(path: str | Path) -> dict[str, np.ndarray]:
             if len(parts) != len(FIELDS):
                 raise ValueError(f"{path}:{line_no}: expected 4 fields (frame ped_id x y), got "
                                  f"{len(parts)} (truncated or corrupt line)")
-            values = [_number(path, line_no, name, p) for name, p in zip(FIELDS, parts)]
+            values = [parse_number(path, line_no, name, p, kind="field") for name, p in zip(FIELDS, parts)]
             for name, v in zip(FIELDS[:2], values[:2]):
                 if not v.is_integer():
                     raise ValueError(f"{path}:{line_no}: field {name!r}: {v} is not an integer")

@@ -221,14 +221,15 @@ def _has_sample_in(t: np.ndarray, lo: float, hi: float) -> bool:
     return j < t.shape[0] and t[j] <= hi + TIME_TOLERANCE
 
 
-def parse_number(path: Path, line: int, column: str, text: str) -> float:
-    """A finite float from a data file's field, or a ValueError naming file, line and column."""
+def parse_number(path: Path, line: int, column: str, text: str, kind: str = "column") -> float:
+    """A finite float from a data file's field, or a ValueError naming file, line and column
+    (``kind``: what the file calls it, e.g. "field" for headerless files)."""
     try:
         value = float(text)
     except ValueError:
-        raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not a number") from None
+        raise ValueError(f"{path}:{line}: {kind} {column!r}: {text!r} is not a number") from None
     if not np.isfinite(value):
-        raise ValueError(f"{path}:{line}: column {column!r}: {text!r} is not finite")
+        raise ValueError(f"{path}:{line}: {kind} {column!r}: {text!r} is not finite")
     return value
 
 
