@@ -124,20 +124,28 @@ def check_lanes(lanes: list[LaneIn], limits: Limits) -> list[FieldError]:
     return errors
 
 
+def check_agent_ids(ids: list[str], limits: Limits) -> list[FieldError]:
+    """Id length and uniqueness of ``agents[i].id`` (REST/unary requests and stream frames)."""
+    errors: list[FieldError] = []
+    first_index: dict[str, int] = {}
+    for i, agent_id in enumerate(ids):
+        if len(agent_id) > limits.max_id_length:
+            errors.append(FieldError(f"agents[{i}].id", f"id is {len(agent_id)} characters; the limit is "
+                                                        f"{limits.max_id_length}"))
+        if agent_id in first_index:
+            errors.append(FieldError(f"agents[{i}].id", f"duplicate agent id {agent_id!r} "
+                                                        f"(also agents[{first_index[agent_id]}].id)"))
+        first_index.setdefault(agent_id, i)
+    return errors
+
+
 def check_limits(req: PredictRequest, limits: Limits) -> list[FieldError]:
     """Counts, sizes, coordinates and id uniqueness against ``limits``."""
     errors: list[FieldError] = []
     if len(req.agents) > limits.max_agents:
         errors.append(FieldError("agents", f"{len(req.agents)} agents; the limit is {limits.max_agents}"))
-    first_index: dict[str, int] = {}
+    errors += check_agent_ids([a.id for a in req.agents], limits)
     for i, a in enumerate(req.agents):
-        if len(a.id) > limits.max_id_length:
-            errors.append(FieldError(f"agents[{i}].id", f"id is {len(a.id)} characters; the limit is "
-                                                        f"{limits.max_id_length}"))
-        if a.id in first_index:
-            errors.append(FieldError(f"agents[{i}].id", f"duplicate agent id {a.id!r} "
-                                                        f"(also agents[{first_index[a.id]}].id)"))
-        first_index.setdefault(a.id, i)
         if len(a.t) > limits.max_history_points:
             errors.append(FieldError(f"agents[{i}].t", f"{len(a.t)} timestamps; the limit is "
                                                        f"{limits.max_history_points}"))

@@ -24,7 +24,7 @@ from pydantic import ValidationError
 
 from model.config import Profile
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
-from service.dataplane import TIME_TOLERANCE_S, DataPlane, Limits, ServiceError, check_lanes
+from service.dataplane import TIME_TOLERANCE_S, DataPlane, Limits, ServiceError, check_agent_ids, check_lanes
 from service.schemas import (AgentStateIn, FieldError, FrameIn, InvalidRequest, PredictionOut,
                              errors_from_validation)
 from service.settings import ServiceSettings
@@ -160,15 +160,8 @@ class StreamState:
         if len(frame.agents) > self.max_agents:
             errors.append(FieldError("agents", f"{len(frame.agents)} agents in one frame; the stream "
                                                f"limit is {self.max_agents}"))
-        first: dict[str, int] = {}
+        errors += check_agent_ids([a.id for a in frame.agents], self.limits)
         for i, a in enumerate(frame.agents):
-            if len(a.id) > self.limits.max_id_length:
-                errors.append(FieldError(f"agents[{i}].id", f"id is {len(a.id)} characters; the limit "
-                                                            f"is {self.limits.max_id_length}"))
-            if a.id in first:
-                errors.append(FieldError(f"agents[{i}].id", f"duplicate agent id {a.id!r} "
-                                                            f"(also agents[{first[a.id]}].id)"))
-            first.setdefault(a.id, i)
             for name in ("x", "y"):
                 v = getattr(a, name)
                 if abs(v) > self.limits.max_coordinate:

@@ -24,18 +24,11 @@ from typing import Iterable
 
 from model.config import Profile, get_profile
 from model.data.shards import MANIFEST, ShardWriter, samples_to_arrays
-from model.data.sources import scene_samples
+from model.data.sources import SOURCES, scene_samples
 from model.data.stats import window_kinematics
 from model.transforms import Sample
 
-LOADERS: dict[str, str] = {
-    "ngsim": "model.data.ngsim",
-    "highd": "model.data.highd",
-    "commonroad": "model.data.commonroad",
-    "nuscenes": "model.data.nuscenes",
-    "av2": "model.data.av2",
-    "ethucy": "model.data.ethucy",
-}
+LOADERS: dict[str, str] = {name: module for name, module in SOURCES.items() if name != "sim"}
 SPLITS = ("train", "val", "test")
 LABELS = ("hard_brake", "lane_change", "stop_and_go")
 LABEL_CHUNK = 256  # samples labelled together (window_kinematics is vectorised over samples)
