@@ -109,11 +109,23 @@ def _outcome(result) -> str:
     return "predicted" if len(result.predictions) else "skipped"
 
 
-async def _run_stream(frames: list, schedule: np.ndarray, start: float, cfg: StreamLoadConfig) -> _StreamLog:
+async def _open_channel(cfg: StreamLoadConfig) -> grpc.aio.Channel:
+    """A channel connected before the clock starts (connecting blocks the first write otherwise,
+    which would show as send lag). A server that is down shows in the recorded frames instead."""
+    channel = grpc.aio.insecure_channel(cfg.target, options=CHANNEL_OPTIONS)
+    try:
+        await asyncio.wait_for(channel.channel_ready(), min(cfg.answer_timeout_s, 2.0))
+    except asyncio.TimeoutError:
+        pass
+    return channel
+
+
+async def _run_stream(channel: grpc.aio.Channel, frames: list, schedule: np.ndarray, start: float,
+                      cfg: StreamLoadConfig) -> _StreamLog:
     _, pb_grpc = _proto()
     n = len(schedule)
     log = _StreamLog(schedule, np.full(n, np.nan), np.full(n, np.nan), np.array(["no_answer"] * n, dtype=object))
-    async with grpc.aio.insecure_channel(cfg.target, options=CHANNEL_OPTIONS) as channel:
+    async with channel:
         call = pb_grpc.MotionForecasterStub(channel).StreamPredict(
             timeout=cfg.duration_s + cfg.answer_timeout_s + 10.0)
 
@@ -161,10 +173,12 @@ async def run_stream_load(scenes: list[WindowScene], cfg: StreamLoadConfig,
     for i, schedule in enumerate(schedules):  # built (and encoded) before the clock starts
         script = StreamScript(scenes[i % len(scenes)], cfg.hz, cfg.lane_refresh_s)
         frames.append([frame_message(script.frame(k)) for k in range(len(schedule))])
+    channels = await asyncio.gather(*(_open_channel(cfg) for _ in range(cfg.streams)))
     start = time.perf_counter() + 0.1
     if on_start is not None:
         on_start(start)
-    logs = await asyncio.gather(*(_run_stream(frames[i], schedules[i], start, cfg) for i in range(cfg.streams)))
+    logs = await asyncio.gather(*(_run_stream(channels[i], frames[i], schedules[i], start, cfg)
+                                  for i in range(cfg.streams)))
     cat = lambda name: np.concatenate([getattr(lg, name) for lg in logs])  # noqa: E731
     stream = np.concatenate([np.full(len(lg.scheduled), i) for i, lg in enumerate(logs)])
     outcome = cat("outcome").astype(str)

@@ -68,6 +68,7 @@ async def run_rest_load(bodies: list[bytes], cfg: RestLoadConfig, path: str = "/
     limits = httpx.Limits(max_connections=cfg.max_connections, max_keepalive_connections=cfg.max_connections)
     headers = {"content-type": "application/json"}
     async with httpx.AsyncClient(base_url=cfg.url, limits=limits, timeout=cfg.timeout_s, trust_env=False) as client:
+        await _prime(client, cfg.timeout_s)
         start = time.perf_counter() + 0.05
         if on_start is not None:
             on_start(start)
@@ -99,6 +100,17 @@ async def run_rest_load(bodies: list[bytes], cfg: RestLoadConfig, path: str = "/
     return RunRecord("rest", schedule, send_lag, latency, outcome.astype(str), np.full(n, -1),
                      cfg.duration_s, cfg.warmup_s,
                      params={"rate": cfg.rate, "arrival": cfg.arrival, "requests": n})
+
+
+async def _prime(client: httpx.AsyncClient, timeout_s: float) -> None:
+    """One unrecorded ``GET /healthz`` before the schedule starts: httpx imports its async backend
+    and opens its first connection on the first call, which blocks the event loop (measured up to
+    0.4 s on a cold CI machine) and would show as send lag on the first requests. Its outcome is
+    ignored: a server that is down shows in the recorded requests."""
+    try:
+        await client.get("/healthz", timeout=min(timeout_s, 2.0))
+    except httpx.HTTPError:
+        pass
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,7 +25,7 @@ STALL_S = 0.4
 
 # ---- REST -----------------------------------------------------------------------------------------
 async def stalling_app(scope, receive, send) -> None:
-    """Answers ``{}`` at once, except the request whose body has ``seq`` 5: after ``STALL_S``."""
+    """Answers ``{}`` at once, except the POST whose body has ``seq`` 5: after ``STALL_S``."""
     assert scope["type"] == "http"
     body = b""
     while True:
@@ -33,7 +33,7 @@ async def stalling_app(scope, receive, send) -> None:
         body += msg.get("body", b"")
         if not msg.get("more_body"):
             break
-    if json.loads(body)["seq"] == 5:
+    if scope["method"] == "POST" and json.loads(body)["seq"] == 5:
         await asyncio.sleep(STALL_S)
     await send({"type": "http.response.start", "status": 200, "headers": [(b"content-type", b"application/json")]})
     await send({"type": "http.response.body", "body": b"{}"})
