@@ -10,6 +10,9 @@ at batch 1, 8 and 32, and times one forward ``--runs`` times after ``--warmup`` 
 - ``predict``: ``Predictor.predict`` end to end on a scene at batch 1 (pre-processing from raw
   tracks, the cached graph, conversion back to the world frame).
 
+The backend is fed what ``Predictor.predict`` feeds it: agent and lane slots that no sample uses
+are trimmed (``trim_padding``; a no-op on the typical scene, which fills every slot).
+
 Separate processes matter: PyTorch's idle OpenMP threads slow ONNX Runtime down when both live
 in one process. The default backend is the one with the lowest cached p50 at batch 1. For ONNX
 the report also gives each graph's node count after ONNX Runtime's optimisation
@@ -94,7 +97,7 @@ def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_
     import torch
 
     torch.set_num_threads(threads)
-    from model.export.predictor import OrtOptions, batch_inputs, load_predictor
+    from model.export.predictor import OrtOptions, batch_inputs, load_predictor, trim_padding
     from model.transforms import LaneSegments, build_sample, collate
 
     p = load_predictor(path, backend, ort_options=OrtOptions(intra_op_threads=threads))
@@ -105,9 +108,9 @@ def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_
     _, shapes = p.lane_cache.get(scene.lanes, p.profile, p.backend)
     res: dict[str, Any] = {"full": {}, "cached": {}}
     for b in BATCHES:
-        batch = collate([sample] * b)
-        inputs = batch_inputs(batch)
-        lane_shapes = p._gather_shapes([sample] * b, shapes)
+        # as Predictor.predict feeds the backend: slots no sample uses trimmed
+        inputs, lane_shapes = trim_padding(batch_inputs(collate([sample] * b)),
+                                           p._gather_shapes([sample] * b, shapes))
         res["full"][str(b)] = _time(lambda: p.backend.run(inputs, False), runs, warmup)
         res["cached"][str(b)] = _time(lambda: p.backend.run_cached(inputs, lane_shapes), runs, warmup)
     res["predict"] = {"1": _time(lambda: p.predict(scene, [target]), runs, warmup)}
@@ -116,7 +119,8 @@ def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_
     if backend == "onnx":
         res["onnx_nodes"] = onnx_node_counts(path)
     res["scene"] = {"agents": int(sample.hist_mask.any(-1).sum()), "lanes": int(sample.lane_mask.any(-1).sum()),
-                    "lane_points": int(sample.lane_mask.shape[1])}
+                    "lane_points": int(sample.lane_mask.shape[1]), "agent_slots": int(inputs["hist"].shape[1]),
+                    "lane_slots": int(inputs["lanes"].shape[1])}
     return res
 
 

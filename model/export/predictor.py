@@ -241,6 +241,32 @@ def batch_inputs(batch: Batch) -> dict[str, np.ndarray]:
     return {k: getattr(batch, k).numpy() for k in INPUT_NAMES}
 
 
+AGENT_INPUTS = ("hist", "hist_mask", "agent_type", "agent_size")
+LANE_INPUTS = ("lanes", "lane_mask")
+# ONNX Runtime aborts the process (no Python exception) on a GRU over zero sequences: the
+# neighbour GRU needs one agent slot besides the target, the lane GRU one lane slot.
+MIN_AGENT_SLOTS, MIN_LANE_SLOTS = 2, 1
+
+
+def _used_slots(valid: np.ndarray, minimum: int) -> int:
+    """``[B, S]`` slot validity -> slots to keep: up to the last slot any sample uses."""
+    used = np.flatnonzero(valid.any(0))
+    return max(int(used[-1]) + 1 if used.size else 0, minimum)
+
+
+def trim_padding(inputs: dict[str, np.ndarray], lane_shapes: np.ndarray | None = None
+                 ) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
+    """Drop the agent and lane slots that no sample of the batch uses (``build_sample`` pads to
+    the profile's maxima; padded slots are masked, so the outputs do not change, measured
+    bit-identical on ONNX Runtime, but every slot costs time: ~25 us per agent slot at batch 1).
+    Keeps at least ``MIN_AGENT_SLOTS`` and ``MIN_LANE_SLOTS`` slots."""
+    agents = _used_slots(inputs["hist_mask"].any(-1), MIN_AGENT_SLOTS)
+    lanes = _used_slots(inputs["lane_mask"].any(-1), MIN_LANE_SLOTS)
+    out = {k: v[:, :agents] if k in AGENT_INPUTS else v[:, :lanes] if k in LANE_INPUTS else v
+           for k, v in inputs.items()}
+    return out, None if lane_shapes is None else lane_shapes[:, :lanes]
+
+
 @dataclass
 class Predictor:
     """Forecasts for the targets of a scene with one backend.
@@ -328,10 +354,11 @@ class Predictor:
             else (LaneSegments.of(scene.lanes, self.profile), None)
         samples = [build_sample(scene, tid, self.profile, segments=segments) for tid in targets]
         batch = collate(samples)
-        inputs = batch_inputs(batch)
+        inputs, lane_shapes = trim_padding(batch_inputs(batch),
+                                           self._gather_shapes(samples, shapes) if cached else None)
         t1 = time.perf_counter()
         if cached:
-            out = self.backend.run_cached(inputs, self._gather_shapes(samples, shapes))
+            out = self.backend.run_cached(inputs, lane_shapes)
         else:
             out = self.backend.run(inputs, mc)
         t2 = time.perf_counter()

@@ -1097,5 +1097,17 @@ class MetricNormalizer(nn.Module):
             if not bool(self.fitted):
                 raise RuntimeError("MetricNormalizer used before fit() (or before loading a "
                                    "checkpoint's state_dict)")
-        logged = torch.log1p(metrics.clamp(min=0.0))
+        logged = accurate_log1p(metrics.clamp(min=0.0))
         return (logged - self.mean.to(metrics.dtype)) / self.std.to(metrics.dtype)
+
+
+def accurate_log1p(x: Tensor) -> Tensor:
+    """``log1p(x)`` from ops every backend has, to a few ulp: ONNX has no Log1p and exports
+    ``log(1 + x)``, whose float32 rounding of ``1 + x`` (~6e-8 absolute) divided by a metric's
+    std of ~1e-3 moved the exported urban model's Tail Index by 1.6e-4. With ``u = 1 + x``,
+    ``log(u) * x / (u - 1)`` cancels that rounding (Goldberg's formula); ``x`` itself where
+    ``u == 1``."""
+    u = x + 1.0
+    d = u - 1.0
+    exact = d == 0
+    return torch.where(exact, x, torch.log(u) * (x / torch.where(exact, torch.ones_like(d), d)))

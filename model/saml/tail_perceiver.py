@@ -18,6 +18,7 @@ Ablation ``no_btp`` ("Model A: without BTP"): the same MLP shapes built from ord
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Optional
 
@@ -28,10 +29,14 @@ from torch import Tensor, nn
 from model.config import SAMLConfig
 
 
-def _gaussian_kl(mu: Tensor, sigma: Tensor, prior_sigma: float) -> Tensor:
-    """KL(N(mu, sigma^2) || N(0, prior_sigma^2)) summed over all elements (a scalar)."""
-    var_ratio = (sigma / prior_sigma) ** 2
-    return 0.5 * (var_ratio + (mu / prior_sigma) ** 2 - 1.0 - torch.log(var_ratio)).sum()
+def _gaussian_kl(mu: Tensor, rho: Tensor, prior_sigma: float) -> Tensor:
+    """KL(N(mu, softplus(rho)^2) || N(0, prior_sigma^2)) summed over all elements: a float64
+    scalar. The sum runs over thousands of weights and ``alpha`` is a softmax of ``lambda * KL``
+    with KL ~ 1e4-1e5, so float32 sums in different orders moved the exported graphs' Tail Index
+    by up to 1e-3 (on TI ~ 11) against eager PyTorch; in float64 every backend gets the same
+    float32 ``alpha``."""
+    var_ratio = (F.softplus(rho.double()) / prior_sigma) ** 2
+    return 0.5 * (var_ratio + (mu.double() / prior_sigma) ** 2 - 1.0 - torch.log(var_ratio)).sum()
 
 
 class BayesianLinear(nn.Module):
@@ -94,8 +99,8 @@ class BayesianLinear(nn.Module):
 
     def kl(self) -> Tensor:
         """Closed-form ``KL(q || p)`` over all weights and biases (scalar)."""
-        return (_gaussian_kl(self.weight_mu, F.softplus(self.weight_rho), self.prior_sigma)
-                + _gaussian_kl(self.bias_mu, F.softplus(self.bias_rho), self.prior_sigma))
+        return (_gaussian_kl(self.weight_mu, self.weight_rho, self.prior_sigma)
+                + _gaussian_kl(self.bias_mu, self.bias_rho, self.prior_sigma))
 
 
 class BayesianMLP(nn.Module):
@@ -224,14 +229,20 @@ class BayesianTailPerceiver(nn.Module):
                              f"{m_inter.shape[0]}")
 
     def fusion_weights(self) -> tuple[Tensor, Tensor]:
-        """Returns (alpha ``[2]``, kl scalar). Depends only on the posteriors, not the input."""
+        """Returns (alpha ``[2]``, kl scalar), in the head's dtype. Depends only on the
+        posteriors, not the input: an exported (traced) graph holds ``alpha`` as a constant
+        computed in float64 (``_gaussian_kl``), as eager PyTorch computes it."""
+        dtype = self.head.weight.dtype
         kl_i = self.intrinsic_mlp.kl()
         kl_r = self.interactive_mlp.kl()
-        if self.bayesian:
-            alpha = torch.softmax(self.kl_temperature * torch.stack([kl_i, kl_r]), dim=0)
-        else:
-            alpha = torch.full((2,), 0.5, dtype=kl_i.dtype, device=kl_i.device)
-        return alpha, kl_i + kl_r
+        if not self.bayesian:
+            return torch.full((2,), 0.5, dtype=dtype, device=kl_i.device), (kl_i + kl_r).to(dtype)
+        alpha = torch.softmax(self.kl_temperature * torch.stack([kl_i, kl_r]), dim=0).to(dtype)
+        if torch.jit.is_tracing():  # a constant by design: it depends on no input
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", torch.jit.TracerWarning)
+                alpha = torch.tensor(alpha.tolist(), dtype=dtype, device=kl_i.device)
+        return alpha, (kl_i + kl_r).to(dtype)
 
     def _latents(self, m_intr: Tensor, m_inter: Tensor,
                  noise: Optional[Tensor]) -> tuple[Tensor, Tensor]:

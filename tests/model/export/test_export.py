@@ -8,7 +8,9 @@ import torch
 
 from model.config import ABLATIONS
 from model.export.exporter import ExportError, export_onnx, export_torchscript, read_manifest
-from model.export.predictor import INPUT_NAMES, Predictor, batch_inputs, load_predictor
+from model.export.predictor import (
+    INPUT_NAMES, MIN_AGENT_SLOTS, MIN_LANE_SLOTS, Predictor, batch_inputs, load_predictor, trim_padding,
+)
 from model.scene import AgentTrack, Lane, Scene
 from model.training.trainer import TrainConfig, train
 from model.transforms import collate
@@ -87,6 +89,33 @@ def test_backends_match_eager_at_batch_1_and_more(predictors, case, backend):
             compare(ref, got)
             if mc:
                 assert (got["ti_std"] > 0).all()
+
+
+@pytest.mark.parametrize("case", ["random", "random_no_neighbours", "alone_no_lanes"])
+@pytest.mark.parametrize("backend", ["torch", "torchscript", "onnx"])
+def test_trimmed_padding_gives_the_same_outputs(predictors, case, backend):
+    from model.transforms import build_sample
+    p = predictors[backend]
+    scene = scene_cases()[case]
+    inputs = batch_inputs(collate([build_sample(scene, t, p.profile) for t in scene.target_ids]))
+    trimmed, _ = trim_padding(inputs)
+    agents = int(inputs["hist_mask"].any(-1).any(0).sum())
+    lanes = int(inputs["lane_mask"].any(-1).any(0).sum())
+    assert trimmed["hist"].shape[1] == max(agents, MIN_AGENT_SLOTS) < inputs["hist"].shape[1]
+    assert trimmed["lanes"].shape[1] == max(lanes, MIN_LANE_SLOTS) < inputs["lanes"].shape[1]
+    compare(p.backend.run(inputs, False), p.backend.run(trimmed, False))
+
+
+def test_trim_keeps_every_used_slot_wherever_it_is():
+    mask = np.zeros((2, 6, 3), dtype=bool)
+    mask[0, 0] = mask[1, 0] = True
+    mask[1, 3, 2] = True  # a gap before slot 3: slots 1-2 unused but kept
+    lane_mask = np.zeros((2, 4, 5), dtype=bool)
+    inputs = {"hist": np.zeros((2, 6, 3, 6)), "hist_mask": mask, "agent_type": np.zeros((2, 6)),
+              "agent_size": np.zeros((2, 6, 2)), "lanes": np.zeros((2, 4, 5, 2)), "lane_mask": lane_mask}
+    out, shapes = trim_padding(inputs, np.zeros((2, 4, 8)))
+    assert out["hist"].shape == (2, 4, 3, 6) and out["agent_type"].shape == (2, 4)
+    assert out["lanes"].shape == (2, MIN_LANE_SLOTS, 5, 2) and shapes.shape == (2, MIN_LANE_SLOTS, 8)
 
 
 @pytest.mark.parametrize("backend", ["torch", "torchscript", "onnx"])
@@ -207,3 +236,25 @@ def test_node_counts_cover_every_graph_and_the_cache_saves_the_lane_encoder(trai
     assert set(counts) == {"full", "mc", "lane_shapes", "cached"}
     assert all(n > 0 for n in counts.values())
     assert counts["cached"] < counts["full"] < counts["mc"]
+
+
+@pytest.mark.parametrize("model_dir", ["highway", "urban"])
+def test_shipped_checkpoints_meet_the_parity_bounds(tmp_path, model_dir):
+    """The trained default models, not only tiny ones: their Tail Index once differed by 1e-3
+    between backends (fusion weights from float32 KL sums over thousands of weights)."""
+    from pathlib import Path
+
+    from model.export.bench import typical_scene
+    from model.transforms import build_sample
+
+    ckpt = Path(__file__).resolve().parents[3] / "models" / model_dir / "model.pt"
+    export_onnx(ckpt, tmp_path / "m.onnx", roles=("full", "mc"))
+    export_torchscript(ckpt, tmp_path / "m.ts")
+    ref = load_predictor(ckpt, lane_cache=False)
+    rng = np.random.default_rng(3)
+    scenes = [typical_scene(ref.profile, int(rng.integers(0, 33)), int(rng.integers(0, 65)), seed=i) for i in range(3)]
+    batch = collate([build_sample(s, "target", ref.profile) for s in scenes])
+    for path in (tmp_path / "m.onnx", tmp_path / "m.ts"):
+        got = load_predictor(path, lane_cache=False)
+        for mc in (False, True):
+            compare(ref.run_batch(batch, mc), got.run_batch(batch, mc))

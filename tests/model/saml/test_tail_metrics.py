@@ -742,3 +742,16 @@ def test_normalizer_rejects_bad_training_metrics():
     with pytest.raises(ValueError, match="C_v .*negative at row 2"):
         norm.fit(bad)
     assert not bool(norm.fitted)
+
+
+def test_accurate_log1p_keeps_small_metrics_exact():
+    """What the normaliser takes the log of: ``log(1 + x)`` loses small x in float32 (and is
+    what ONNX exports for log1p); the formula keeps ~2 ulp over 36 decades."""
+    from model.saml.tail_metrics import accurate_log1p
+
+    x = torch.cat([torch.zeros(1), torch.logspace(-30, 6, 2000)]).float()
+    ref = torch.log1p(x.double())
+    rel = (accurate_log1p(x).double() - ref).abs() / ref.clamp(min=1e-300)
+    assert float(rel.max()) < 3e-7
+    assert float(((torch.log(1 + x).double() - ref).abs() / ref.clamp(min=1e-300))[1:].max()) > 0.5
+    assert accurate_log1p(torch.zeros(3)).eq(0).all()

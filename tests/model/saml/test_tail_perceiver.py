@@ -92,8 +92,9 @@ def test_output_shapes_fusion_weights_and_nonnegative_ti() -> None:
     kl_i = btp.intrinsic_mlp.kl()
     kl_r = btp.interactive_mlp.kl()
     assert out.kl.item() == pytest.approx((kl_i + kl_r).item(), rel=1e-6)
-    expected_alpha = torch.softmax(1e-3 * torch.stack([kl_i, kl_r]), dim=0)
-    torch.testing.assert_close(out.alpha, expected_alpha)
+    assert kl_i.dtype == torch.float64 and out.alpha.dtype == out.kl.dtype == torch.float32
+    expected_alpha = torch.softmax(1e-3 * torch.stack([kl_i, kl_r]), dim=0)  # summed in float64
+    torch.testing.assert_close(out.alpha, expected_alpha.float())
 
 
 def test_ti_formula_matches_fused_latents() -> None:
