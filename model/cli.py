@@ -187,7 +187,8 @@ def add_bench_commands(sub: argparse._SubParsersAction) -> argparse._SubParsersA
     bm.add_argument("--warmup", type=int, default=30)
     bm.add_argument("--threads", type=int, default=1, help="intra-op threads per backend (default 1)")
     bm.add_argument("--scene", help="SOURCE:PATH of shards: benchmark its densest test window instead")
-    bm.add_argument("--export-dir", help="reuse/keep the exported files here")
+    bm.add_argument("--export-dir", help="keep the exported files here and reuse them while the checkpoint "
+                                         "and the code commit are the same")
     bm.set_defaults(func=cmd_bench_model)
     return bsub
 

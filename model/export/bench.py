@@ -144,6 +144,20 @@ def _sim_scene(spec: str, profile):
     return Scene(best.scene_id, agents, lanes, ["a0"], t_now=best.t_now)
 
 
+def _export_is_current(path: str, checkpoint: str) -> bool:
+    """An export in ``--export-dir`` is reused only if it was made from this checkpoint by this
+    code version (an export left by older code would measure the older graph)."""
+    from model.export.exporter import ExportError, read_manifest
+    from model.training.checkpoint import code_version, file_sha256
+
+    try:
+        m = read_manifest(path)
+    except (ExportError, OSError, ValueError, KeyError):
+        return False
+    return (m["source_checkpoint"]["file_sha256"] == file_sha256(checkpoint)
+            and m.get("exporter_version") == code_version())
+
+
 def run_bench(checkpoint: str, out_json: str | None = None, runs: int = 200, warmup: int = 30,
               threads: int = 1, scene: str | None = None, export_dir: str | None = None,
               backends: tuple[str, ...] = ("onnx", "torchscript", "torch")) -> dict[str, Any]:
@@ -154,7 +168,7 @@ def run_bench(checkpoint: str, out_json: str | None = None, runs: int = 200, war
     for b in backends:
         if BACKEND_FILES[b]:
             paths[b] = str(tmp / BACKEND_FILES[b])
-            if not Path(paths[b]).is_file():
+            if not _export_is_current(paths[b], checkpoint):
                 export(checkpoint, b, paths[b])
     results = {}
     for b in backends:

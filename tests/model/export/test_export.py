@@ -258,3 +258,22 @@ def test_shipped_checkpoints_meet_the_parity_bounds(tmp_path, model_dir):
         got = load_predictor(path, lane_cache=False)
         for mc in (False, True):
             compare(ref.run_batch(batch, mc), got.run_batch(batch, mc))
+
+
+def test_bench_reuses_an_export_only_from_the_same_checkpoint_and_code(trained, tmp_path):
+    import json
+
+    from model.export.bench import _export_is_current
+
+    root, ckpt = trained
+    assert _export_is_current(str(root / "m.onnx"), str(ckpt))
+    other = tmp_path / "other.pt"
+    other.write_bytes(ckpt.read_bytes() + b"\0")
+    assert not _export_is_current(str(root / "m.onnx"), str(other))
+    export_onnx(ckpt, tmp_path / "old.onnx", roles=("full",))
+    side = tmp_path / "old.onnx.manifest.json"
+    m = json.loads(side.read_text())
+    m["exporter_version"] = "0.0.1+0000000"
+    side.write_text(json.dumps(m))
+    assert not _export_is_current(str(tmp_path / "old.onnx"), str(ckpt))
+    assert not _export_is_current(str(tmp_path / "missing.onnx"), str(ckpt))
