@@ -277,3 +277,28 @@ def test_bench_reuses_an_export_only_from_the_same_checkpoint_and_code(trained, 
     side.write_text(json.dumps(m))
     assert not _export_is_current(str(tmp_path / "old.onnx"), str(ckpt))
     assert not _export_is_current(str(tmp_path / "missing.onnx"), str(ckpt))
+
+
+@pytest.mark.parametrize("backend", ["torch", "onnx"])
+def test_calls_of_different_scenes_share_one_forward(trained, backend):
+    root, ckpt = trained
+    p = load_predictor(ckpt if backend == "torch" else root / "m.onnx")
+    cases = scene_cases()
+    calls = [(cases["random"], cases["random"].target_ids[:3], 2), (cases["alone_no_lanes"], [], None),
+             (cases["synthetic_highway"], cases["synthetic_highway"].target_ids[:2], None),
+             (cases["random_no_lanes"], cases["random_no_lanes"].target_ids[:1], 1)]
+    batched = p.run_prepared([p.prepare(s, t, k) for s, t, k in calls])
+    assert [len(b) for b in batched] == [len(t) for _, t, _ in calls] and len(batched[0]) == 3
+    for (scene, targets, k), got in zip(calls, batched):
+        alone = p.predict(scene, targets, k)
+        assert [g.agent_id for g in got] == targets
+        assert all(len(g.modes) == (k or p.num_modes) for g in got)
+        for a, b in zip(alone, got):
+            assert b.tail_index == pytest.approx(a.tail_index, abs=PROB_TOL)
+            for ma, mb in zip(a.modes, b.modes):
+                assert mb.probability == pytest.approx(ma.probability, abs=PROB_TOL)
+                np.testing.assert_allclose(mb.x, ma.x, atol=POS_TOL)
+                np.testing.assert_allclose(mb.y, ma.y, atol=POS_TOL)
+    with pytest.raises(ValueError, match="cannot share a forward"):
+        p.run_prepared([p.prepare(cases["random"], cases["random"].target_ids[:1]),
+                        p.prepare(cases["random"], cases["random"].target_ids[:1], mc=True)])
