@@ -74,6 +74,18 @@ def compare(a: dict, b: dict):
     np.testing.assert_array_equal(a["category"], b["category"])
 
 
+def assert_same_predictions(a: list, b: list):
+    """World-frame predictions (``Predictor.predict``) within the parity bounds."""
+    assert len(a) == len(b)
+    for pa, pb in zip(a, b):
+        assert pa.agent_id == pb.agent_id and len(pa.modes) == len(pb.modes)
+        assert pa.tail_index == pytest.approx(pb.tail_index, abs=PROB_TOL)
+        for ma, mb in zip(pa.modes, pb.modes):
+            assert ma.probability == pytest.approx(mb.probability, abs=PROB_TOL)
+            np.testing.assert_allclose(ma.x, mb.x, atol=POS_TOL)
+            np.testing.assert_allclose(ma.y, mb.y, atol=POS_TOL)
+
+
 @pytest.mark.parametrize("case", list(scene_cases()))
 @pytest.mark.parametrize("backend", ["torchscript", "onnx"])
 def test_backends_match_eager_at_batch_1_and_more(predictors, case, backend):
@@ -127,12 +139,7 @@ def test_lane_cache_matches_full_path_in_world_frame(trained, backend):
     for _ in range(2):  # second call hits the cache
         a = cached.predict(scene, scene.target_ids)
         b = plain.predict(scene, scene.target_ids)
-        for pa, pb in zip(a, b):
-            assert pa.tail_index == pytest.approx(pb.tail_index, abs=PROB_TOL)
-            for ma, mb in zip(pa.modes, pb.modes):
-                assert ma.probability == pytest.approx(mb.probability, abs=PROB_TOL)
-                np.testing.assert_allclose(ma.x, mb.x, atol=POS_TOL)
-                np.testing.assert_allclose(ma.y, mb.y, atol=POS_TOL)
+        assert_same_predictions(a, b)
     assert cached.lane_cache.hits == 1 and cached.lane_cache.misses == 1
 
 
@@ -293,12 +300,7 @@ def test_calls_of_different_scenes_share_one_forward(trained, backend):
         alone = p.predict(scene, targets, k)
         assert [g.agent_id for g in got] == targets
         assert all(len(g.modes) == (k or p.num_modes) for g in got)
-        for a, b in zip(alone, got):
-            assert b.tail_index == pytest.approx(a.tail_index, abs=PROB_TOL)
-            for ma, mb in zip(a.modes, b.modes):
-                assert mb.probability == pytest.approx(ma.probability, abs=PROB_TOL)
-                np.testing.assert_allclose(mb.x, ma.x, atol=POS_TOL)
-                np.testing.assert_allclose(mb.y, ma.y, atol=POS_TOL)
+        assert_same_predictions(alone, got)
     with pytest.raises(ValueError, match="cannot share a forward"):
         p.run_prepared([p.prepare(cases["random"], cases["random"].target_ids[:1]),
                         p.prepare(cases["random"], cases["random"].target_ids[:1], mc=True)])
