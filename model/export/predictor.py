@@ -2,8 +2,9 @@
 and ONNX Runtime. REST, gRPC and the benchmarks all call it.
 
 The pipeline per call: ``transforms.build_sample`` per target (its frame, resampled to the
-profile, padded) -> ``collate`` -> backend -> outputs back to the caller's frame (positions and
-absolute future times) with modes sorted by probability.
+profile, padded; ``Predictor.prepare``) -> ``collate`` -> agent and lane slots no target uses
+trimmed (``trim_padding``) -> backend -> outputs back to the caller's frame (positions and
+absolute future times) with modes sorted by probability (``Predictor.run_prepared``).
 
 Laplace scales: the model predicts them along the target frame's axes (along and across the
 target's heading); ``scale_along``/``scale_across`` are those. ``scale_x``/``scale_y`` are the
