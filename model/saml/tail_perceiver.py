@@ -31,10 +31,10 @@ from model.config import SAMLConfig
 
 def _gaussian_kl(mu: Tensor, rho: Tensor, prior_sigma: float) -> Tensor:
     """KL(N(mu, softplus(rho)^2) || N(0, prior_sigma^2)) summed over all elements: a float64
-    scalar. The sum runs over thousands of weights and ``alpha`` is a softmax of ``lambda * KL``
-    with KL ~ 1.1e5 per path on the shipped models, so float32 sums in different orders moved the exported graphs' Tail Index
-    by up to 1e-3 (on TI ~ 11) against eager PyTorch; in float64 every backend gets the same
-    float32 ``alpha``."""
+    scalar. The sum runs over thousands of weights and ``alpha`` is a softmax of
+    ``lambda * KL`` with KL ~ 1.1e5 per path on the shipped models, so float32 sums in
+    different orders moved the exported graphs' Tail Index by up to 1e-3 (on TI ~ 11) against
+    eager PyTorch; in float64 every backend gets the same float32 ``alpha``."""
     var_ratio = (F.softplus(rho.double()) / prior_sigma) ** 2
     return 0.5 * (var_ratio + (mu.double() / prior_sigma) ** 2 - 1.0 - torch.log(var_ratio)).sum()
 
