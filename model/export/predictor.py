@@ -198,6 +198,7 @@ class OnnxBackend:
         self.mc_noise = mc_noise.astype(np.float32)
 
     def _run(self, role: str, feeds: dict[str, np.ndarray]) -> list[np.ndarray]:
+        _check_gru_batches(role, feeds)
         names = self.input_names[role]
         return self.sessions[role].run(None, {k: v for k, v in feeds.items() if k in names})
 
@@ -214,6 +215,23 @@ class OnnxBackend:
         feeds = {k: inputs[k] for k in INPUT_NAMES}
         feeds["lane_shapes"] = lane_shapes
         return dict(zip(OUTPUT_NAMES, self._run("cached", feeds)))
+
+
+def _check_gru_batches(role: str, feeds: dict[str, np.ndarray]) -> None:
+    """ONNX Runtime aborts the whole process (no Python exception) on a GRU over zero
+    sequences: refuse the inputs that would give one, naming the axis.
+
+    Raises:
+        ValueError: an empty batch, fewer than ``MIN_AGENT_SLOTS`` agent slots, or (in the
+            graphs that encode lanes) fewer than ``MIN_LANE_SLOTS`` lane slots.
+    """
+    if "hist" in feeds and (feeds["hist"].shape[0] < 1 or feeds["hist"].shape[1] < MIN_AGENT_SLOTS):
+        raise ValueError(f"hist: shape {feeds['hist'].shape}: the graph needs a batch of >= 1 and >= "
+                         f"{MIN_AGENT_SLOTS} agent slots (the target and one neighbour slot, masked if empty)")
+    if role != "cached" and "lanes" in feeds and (feeds["lanes"].shape[0] < 1
+                                                  or feeds["lanes"].shape[1] < MIN_LANE_SLOTS):
+        raise ValueError(f"lanes: shape {feeds['lanes'].shape}: the {role} graph needs a batch of >= 1 and >= "
+                         f"{MIN_LANE_SLOTS} lane slot (masked if the map has none)")
 
 
 class LaneCache:

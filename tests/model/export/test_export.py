@@ -304,3 +304,25 @@ def test_calls_of_different_scenes_share_one_forward(trained, backend):
     with pytest.raises(ValueError, match="cannot share a forward"):
         p.run_prepared([p.prepare(cases["random"], cases["random"].target_ids[:1]),
                         p.prepare(cases["random"], cases["random"].target_ids[:1], mc=True)])
+
+
+def test_onnx_backend_refuses_inputs_that_would_abort_onnx_runtime(trained):
+    """A GRU over zero sequences aborts the process in ONNX Runtime: the backend names the axis
+    instead (the predictor never sends such inputs: ``trim_padding`` keeps the minimum slots)."""
+    from model.transforms import build_sample
+
+    root, _ = trained
+    p = load_predictor(root / "m.onnx", lane_cache=False)
+    scene = scene_cases()["random"]
+    inputs = batch_inputs(collate([build_sample(scene, scene.target_ids[0], p.profile)]))
+    alone = {k: v[:, :1] if k in ("hist", "hist_mask", "agent_type", "agent_size") else v for k, v in inputs.items()}
+    no_lanes = {k: v[:, :0] if k in ("lanes", "lane_mask") else v for k, v in inputs.items()}
+    with pytest.raises(ValueError, match="hist: .*agent slots"):
+        p.backend.run(alone, False)
+    with pytest.raises(ValueError, match="lanes: .*full graph"):
+        p.backend.run(no_lanes, False)
+    with pytest.raises(ValueError, match="lanes: .*mc graph"):
+        p.backend.run(no_lanes, True)
+    shapes = np.zeros((1, 0, p.backend.lane_shapes(inputs["lanes"], inputs["lane_mask"]).shape[-1]), np.float32)
+    assert np.isfinite(p.backend.run_cached(no_lanes, shapes)["loc"]).all()  # no lane GRU in the cached graph
+
