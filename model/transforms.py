@@ -225,16 +225,14 @@ def rotate_vectors(v: np.ndarray, theta: float) -> np.ndarray:
 
 def lane_segments(points: np.ndarray, spacing: float, seg_points: int) -> list[np.ndarray]:
     """Resample a polyline every ``spacing`` metres and cut it into segments of at most
-    ``seg_points`` points that overlap by one point (so segments stay connected)."""
+    ``seg_points`` points that overlap by one point (so segments stay connected).
+    ``LaneSegments.count`` says how many without resampling."""
     if points.shape[0] == 0:
         return []
-    d = np.hypot(*np.diff(points, axis=0).T) if points.shape[0] > 1 else np.zeros(0)
-    keep = np.concatenate([[True], d > 1e-6])
-    points = points[keep]
+    points, s = LaneSegments.arclength(points)
     if points.shape[0] == 1:
         return [points]
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
-    n = max(int(np.ceil(s[-1] / spacing)) + 1, 2)
+    n = LaneSegments.resampled_points(float(s[-1]), spacing)
     si = np.linspace(0.0, s[-1], n)
     res = np.stack([np.interp(si, s, points[:, 0]), np.interp(si, s, points[:, 1])], -1)
     step = seg_points - 1
@@ -288,6 +286,31 @@ class LaneSegments:
 
     def __len__(self) -> int:
         return int(self.points.shape[0])
+
+    @staticmethod
+    def arclength(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``points`` without repeated points (steps <= 1e-6 m) and the arclength at each."""
+        d = np.hypot(*np.diff(points, axis=0).T) if points.shape[0] > 1 else np.zeros(0)
+        points = points[np.concatenate([[True], d > 1e-6])]
+        return points, np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+
+    @staticmethod
+    def resampled_points(length: float, spacing: float) -> int:
+        """Points ``lane_segments`` resamples a polyline of ``length`` metres to."""
+        return max(int(np.ceil(length / spacing)) + 1, 2)
+
+    @staticmethod
+    def count(points: np.ndarray, spacing: float, seg_points: int) -> int:
+        """``len(lane_segments(points, spacing, seg_points))``, computed without resampling (so a
+        caller can refuse a lane before it costs memory: one 2-point lane of 2.5e7 m would
+        resample to 1e7 points at 2.5 m)."""
+        if points.shape[0] == 0:
+            return 0
+        points, s = LaneSegments.arclength(points)
+        if points.shape[0] == 1:
+            return 1
+        n = LaneSegments.resampled_points(float(s[-1]), spacing)
+        return len(range(0, max(n - 1, 1), seg_points - 1))
 
     def nearest(self, origin: np.ndarray, radius: float, max_lanes: int) -> np.ndarray:
         """Indices of the ``max_lanes`` segments nearest to ``origin`` (by their closest point)

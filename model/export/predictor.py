@@ -240,13 +240,19 @@ class LaneCache:
     A map is the scene's lane list; its key hashes every lane id and point, so a changed map is
     a new entry. Shapes are computed on segments centred at their own first point, in float64
     before the float32 cast, so large world coordinates (UTM) lose no precision.
+
+    Bounded in bytes (``max_bytes``: segment points, masks and shape features of every entry),
+    and optionally in entries (``capacity``); the least recently used maps go first, and a map
+    larger than ``max_bytes`` on its own is computed but not kept.
     """
 
-    def __init__(self, capacity: int = 64) -> None:
+    def __init__(self, capacity: int | None = None, max_bytes: int = 64 * 1024 * 1024) -> None:
         self.capacity = capacity
+        self.max_bytes = max_bytes
         self._items: "OrderedDict[str, tuple[LaneSegments, np.ndarray]]" = OrderedDict()
         self._lock = threading.Lock()  # the service may call from several worker threads
         self.hits = self.misses = 0
+        self.nbytes = 0
 
     @staticmethod
     def key(lanes: list[Lane]) -> str:
@@ -255,6 +261,14 @@ class LaneCache:
             h.update(lane.id.encode())
             h.update(np.ascontiguousarray(lane.points, dtype=np.float64).tobytes())
         return h.hexdigest()
+
+    @staticmethod
+    def entry_bytes(entry: tuple[LaneSegments, np.ndarray]) -> int:
+        seg, shapes = entry
+        return int(seg.points.nbytes + seg.mask.nbytes + shapes.nbytes)
+
+    def __len__(self) -> int:
+        return len(self._items)
 
     def get(self, lanes: list[Lane], profile: Profile, backend: Backend) -> tuple[LaneSegments, np.ndarray]:
         k = self.key(lanes)
@@ -272,11 +286,21 @@ class LaneCache:
             probe = backend.lane_shapes(np.zeros((1, 1, profile.lane_points, 2), np.float32),
                                         np.ones((1, 1, profile.lane_points), bool))
             shapes = np.zeros((0, probe.shape[-1]), dtype=np.float32)
-        with self._lock:
-            self._items[k] = (seg, shapes)
-            while len(self._items) > self.capacity:
-                self._items.popitem(last=False)
+        self._put(k, (seg, shapes))
         return seg, shapes
+
+    def _put(self, k: str, entry: tuple[LaneSegments, np.ndarray]) -> None:
+        size = self.entry_bytes(entry)
+        if size > self.max_bytes:
+            return
+        with self._lock:
+            if k in self._items:  # another thread computed it meanwhile
+                return
+            self._items[k] = entry
+            self.nbytes += size
+            while self.nbytes > self.max_bytes or (self.capacity is not None and len(self._items) > self.capacity):
+                _, old = self._items.popitem(last=False)
+                self.nbytes -= self.entry_bytes(old)
 
 
 def batch_inputs(batch: Batch) -> dict[str, np.ndarray]:
