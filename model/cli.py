@@ -13,6 +13,7 @@ Commands::
     saml ablate   --data SOURCE:PATH --profile P --epochs E --out DIR
     saml export   --checkpoint CKPT --format onnx|torchscript --out FILE
     saml bench model --checkpoint CKPT [--json OUT]
+    saml bench train --data SOURCE:PATH --profile P [--batch-size B] [--steps N] [--json OUT]
 """
 
 from __future__ import annotations
@@ -123,7 +124,8 @@ def cmd_train(args: argparse.Namespace) -> int:
                      batch_size=args.batch_size, seed=args.seed, ablation=args.ablation,
                      max_steps=args.max_steps, max_minutes=args.max_minutes,
                      max_train_samples=args.max_train_samples, init_from=args.init_from,
-                     resume=args.resume, progress=not args.quiet, model_overrides=overrides)
+                     resume=args.resume, progress=not args.quiet, model_overrides=overrides,
+                     eval_every_samples=args.eval_every_samples)
     summary = train(tc)
     print(f"trained {summary['steps']} steps in {summary['train_seconds']} s -> {args.out}/best.pt")
     return 0
@@ -190,6 +192,8 @@ def add_bench_commands(sub: argparse._SubParsersAction) -> argparse._SubParsersA
     bm.add_argument("--export-dir", help="keep the exported files here and reuse them while the checkpoint "
                                          "and the code commit are the same")
     bm.set_defaults(func=cmd_bench_model)
+    from model.training.bench_train import add_bench_train_command
+    add_bench_train_command(bsub)
     return bsub
 
 
@@ -210,6 +214,8 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--init-from", help="start from this checkpoint's weights (fine-tuning)")
     tr.add_argument("--resume", action="store_true", help="continue from RUN_DIR/last.pt")
     tr.add_argument("--model-config", help='JSON of SAMLConfig overrides, e.g. \'{"d_model": 32}\'')
+    tr.add_argument("--eval-every-samples", type=int,
+                    help="learning curve: validate every so many training samples (RUN_DIR/val.csv)")
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(func=cmd_train)
 

@@ -140,6 +140,12 @@ class Batch:
         theta: ``[B]`` float64 world heading of each target frame's x axis.
         t_now: ``[B]`` float64 current time.
         scene_ids, target_ids: per-row identifiers.
+        lane_shape_points: optional ``[U, P, 2]`` float32, the batch's distinct lane segments,
+            each translated so that its first point is the origin (``model.lane_sharing``).
+        lane_shape_mask: optional ``[U, P]`` bool.
+        lane_shape_index: optional ``[B, L]`` int64, row of each lane slot in
+            ``lane_shape_points`` (-1 where padded). With these three the model encodes each
+            distinct segment's shape once (shapes are frame-invariant) instead of once per slot.
     """
 
     hist: torch.Tensor
@@ -155,19 +161,28 @@ class Batch:
     t_now: torch.Tensor
     scene_ids: list[str] = field(default_factory=list)
     target_ids: list[str] = field(default_factory=list)
+    lane_shape_points: torch.Tensor | None = None
+    lane_shape_mask: torch.Tensor | None = None
+    lane_shape_index: torch.Tensor | None = None
 
     TENSOR_FIELDS = (
         "hist", "hist_mask", "agent_type", "agent_size", "lanes", "lane_mask",
         "fut", "fut_mask", "origin", "theta", "t_now",
     )
+    SHARED_LANE_FIELDS = ("lane_shape_points", "lane_shape_mask")
+
+    @property
+    def has_shared_lanes(self) -> bool:
+        return self.lane_shape_index is not None
 
     def __len__(self) -> int:
         return int(self.hist.shape[0])
 
     def to(self, device: torch.device | str) -> "Batch":
         kw = {f.name: getattr(self, f.name) for f in fields(self)}
-        for name in self.TENSOR_FIELDS:
-            kw[name] = kw[name].to(device)
+        for name in self.TENSOR_FIELDS + self.SHARED_LANE_FIELDS + ("lane_shape_index",):
+            if kw[name] is not None:
+                kw[name] = kw[name].to(device)
         return Batch(**kw)
 
     def index(self, idx: torch.Tensor | slice | list[int]) -> "Batch":
@@ -176,4 +191,33 @@ class Batch:
         rows = range(len(self))[idx] if isinstance(idx, slice) else torch.as_tensor(idx).tolist()
         kw["scene_ids"] = [self.scene_ids[i] for i in rows] if self.scene_ids else []
         kw["target_ids"] = [self.target_ids[i] for i in rows] if self.target_ids else []
+        if self.has_shared_lanes:
+            kw.update({name: getattr(self, name) for name in self.SHARED_LANE_FIELDS})
+            kw["lane_shape_index"] = self.lane_shape_index[idx]
         return Batch(**kw)
+
+    def trimmed(self) -> "Batch":
+        """The same batch with the agent and lane axes cut to the last slot any row uses (at
+        least one neighbour slot and one lane slot are kept, so every axis stays non-empty).
+
+        Padded slots hold zeros and a False mask, so every model output is the same to float
+        rounding; a training step on a trimmed batch does less work (the padding of a shard is
+        the profile's maximum, a batch's own scenes are usually far smaller)."""
+        agents = max(2, _slots_used(self.hist_mask.flatten(2).any(-1)))
+        lanes = max(1, _slots_used(self.lane_mask.any(-1)))
+        if agents == self.hist.shape[1] and lanes == self.lanes.shape[1]:
+            return self
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}
+        for name in ("hist", "hist_mask", "agent_type", "agent_size"):
+            kw[name] = kw[name][:, :agents]
+        kw["lanes"], kw["lane_mask"] = kw["lanes"][:, :lanes], kw["lane_mask"][:, :lanes]
+        if self.has_shared_lanes:
+            kw["lane_shape_index"] = kw["lane_shape_index"][:, :lanes]
+        return Batch(**kw)
+
+
+def _slots_used(valid: torch.Tensor) -> int:
+    """``valid [B, S]`` -> 1 + the last slot index valid in any row (0 when none is)."""
+    used = valid.any(0).nonzero()
+    return int(used[-1]) + 1 if used.numel() else 0
+

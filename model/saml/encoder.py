@@ -134,6 +134,25 @@ class SequenceGRU(nn.Module):
         return out, last_valid(out, mask)
 
 
+def packing_rows(mask: Tensor) -> Tensor | None:
+    """Indices of the rows of ``mask [N, T]`` with a valid step, or None where every row has one
+    or where the graph is being traced for export (an export keeps the dense, shape-static
+    path; eager training and evaluation skip the padded rows)."""
+    if torch.jit.is_tracing() or torch.jit.is_scripting():
+        return None
+    rows = mask.any(-1).nonzero().flatten()
+    return None if rows.numel() == mask.shape[0] else rows
+
+
+def scatter_rows(values: Tensor, rows: Tensor | None, num_rows: int) -> Tensor:
+    """``values [n, H]`` computed for ``rows`` -> ``[num_rows, H]`` with zeros elsewhere (what
+    the dense path gives a row with no valid step)."""
+    if rows is None:
+        return values
+    out = values.new_zeros(num_rows, values.shape[-1])
+    return out.index_copy(0, rows, values)
+
+
 class TemporalTransformerLayer(nn.Module):
     """Pre-norm self-attention + FFN over time steps, masked by the history mask.
 
@@ -215,10 +234,22 @@ class InteractionAwareEncoder(nn.Module):
         does not depend on the frame the points are given in: a static map's segments can be
         encoded once, in any frame, and reused for every target and frame (``lane_shapes`` is
         the expensive part of the lane path; the per-target pose encoding is cheap)."""
+        rows = packing_rows(lane_mask.flatten(0, 1))
+        if rows is None:
+            x = self._lane_point_embedding(lanes, lane_mask)
+            _, last = self.lane_gru(x.flatten(0, 1), lane_mask.flatten(0, 1))
+            return last.reshape_as(x[:, :, 0])
+        # eager: only the segments that exist, as one row of segments (same values, less work)
+        packed_mask = lane_mask.flatten(0, 1)[rows]  # [n, P]
+        x = self._lane_point_embedding(lanes.flatten(0, 1)[rows][None], packed_mask[None])[0]
+        _, last = self.lane_gru(x, packed_mask)
+        last = scatter_rows(last, rows, lanes.shape[0] * lanes.shape[1])
+        return last.reshape(lanes.shape[0], lanes.shape[1], self.d_model)
+
+    def _lane_point_embedding(self, lanes: Tensor, lane_mask: Tensor) -> Tensor:
+        """``[B, L, P, 2]``, ``[B, L, P]`` -> per-point inputs of the lane GRU ``[B, L, P, D]``."""
         local, _ = lane_local_frame(lanes, lane_mask)
-        x = self.lane_input(lane_point_features(local, lane_mask))
-        _, last = self.lane_gru(x.flatten(0, 1), lane_mask.flatten(0, 1))
-        return last.reshape_as(x[:, :, 0])
+        return self.lane_input(lane_point_features(local, lane_mask))
 
     def encode_lanes(self, lanes: Tensor, lane_mask: Tensor,
                      shapes: Tensor | None = None) -> tuple[Tensor, Tensor]:
@@ -248,8 +279,12 @@ class InteractionAwareEncoder(nn.Module):
     def _encode_neighbours(self, emb: Tensor, mask: Tensor) -> Tensor:
         """``[B, N, T, D]``, ``[B, N, T]`` -> ``F_n [B, N, D]``."""
         # flatten / reshape_as export to fewer shape nodes than reshapes to computed sizes
-        _, last = self.neighbour_gru(emb.flatten(0, 1), mask.flatten(0, 1))
-        return last.reshape_as(emb[:, :, 0])
+        flat_emb, flat_mask = emb.flatten(0, 1), mask.flatten(0, 1)
+        rows = packing_rows(flat_mask)
+        if rows is not None:  # only the neighbour slots that exist (same values, less work)
+            flat_emb, flat_mask = flat_emb[rows], flat_mask[rows]
+        _, last = self.neighbour_gru(flat_emb, flat_mask)
+        return scatter_rows(last, rows, emb.shape[0] * emb.shape[1]).reshape_as(emb[:, :, 0])
 
     def forward(self, hist: Tensor, hist_mask: Tensor, agent_type: Tensor, agent_size: Tensor,
                 lane_feat: Tensor, lane_valid: Tensor) -> tuple[Tensor, Tensor]:

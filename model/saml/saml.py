@@ -32,6 +32,7 @@ import torch
 from torch import Tensor, nn
 
 from model.config import SAMLConfig
+from model.lane_sharing import gather_shared_shapes
 from model.saml.decoder import MultimodalDecoder
 from model.saml.encoder import InteractionAwareEncoder, PlainGRUEncoder
 from model.saml.meta_memory import MemoryOutput, MetaMemory
@@ -133,6 +134,16 @@ class SAML(nn.Module):
         encoded once. The points may be given in any frame (the map's, centred for precision)."""
         return self.encoder.lane_shapes(lanes, lane_mask)
 
+    def shared_lane_shapes(self, batch: Batch) -> Tensor:
+        """Lane shape features ``[B, L, D]`` from the batch's distinct segments
+        (``batch.lane_shape_points``), each encoded once and gathered to every slot."""
+        points, mask = batch.lane_shape_points, batch.lane_shape_mask
+        if points.shape[0] == 0:
+            shapes = points.new_zeros(0, self.cfg.d_model)
+        else:
+            shapes = self.lane_shapes(points[None], mask[None])[0]
+        return gather_shared_shapes(shapes, batch.lane_shape_index)
+
     def encode_lanes(self, lanes: Tensor, lane_mask: Tensor,
                      shapes: Optional[Tensor] = None) -> tuple[Tensor, Tensor]:
         """Target-frame ``lanes``/``lane_mask`` (+ optional cached ``shapes``) -> (``F_l [B, L, D]``,
@@ -144,7 +155,10 @@ class SAML(nn.Module):
                 mc_noise: Optional[Tensor] = None) -> SAMLOutput:
         """Forecast every row of ``batch``. ``lane_cache [B, L, D]`` from :meth:`lane_shapes` (of
         the same segments as ``batch.lanes``) skips the lane GRU; ``mc_noise [S, num_noise]``
-        adds the TI's Monte Carlo std."""
+        adds the TI's Monte Carlo std. A batch with shared lane segments
+        (``model.lane_sharing``) has each distinct segment's shape encoded once."""
+        if lane_cache is None and batch.has_shared_lanes:
+            lane_cache = self.shared_lane_shapes(batch)
         lane_feat, lane_valid = self.encode_lanes(batch.lanes, batch.lane_mask, lane_cache)
         return self._forward(batch.hist, batch.hist_mask, batch.agent_type, batch.agent_size,
                              lane_feat, lane_valid, mc_noise)

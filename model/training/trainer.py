@@ -38,6 +38,8 @@ from model.metrics import compute_metrics, mode_errors
 from model.saml import SAML
 from model.saml.losses import saml_loss
 from model.training.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint, state_manifest
+from model.lane_sharing import share_lane_segments
+from model.scene import Batch
 from model.transforms import collate
 
 LOSS_TERMS = ("total", "task", "reg", "cls", "ti", "meta", "sep", "maml", "kl")
@@ -66,6 +68,13 @@ class TrainConfig:
     num_workers: int = 0
     progress: bool = True
     model_overrides: dict[str, Any] = field(default_factory=dict)
+    eval_every_samples: int | None = None  # learning curve: validate every so many samples
+
+
+def collate_trimmed(samples: list) -> Batch:
+    """``collate`` with the padding cut to the batch's largest scene (``Batch.trimmed``) and the
+    lane segments that several rows see encoded once (``share_lane_segments``)."""
+    return share_lane_segments(collate(samples).trimmed())
 
 
 def seed_everything(seed: int) -> None:
@@ -129,7 +138,7 @@ def predict(net: SAML, ds: Dataset, batch_size: int = 256) -> dict[str, np.ndarr
     net.eval()
     keys = ("loc", "prob", "ti", "category", "metrics")
     out: dict[str, list[np.ndarray]] = {k: [] for k in keys + ("fut", "fut_mask")}
-    for b in DataLoader(ds, batch_size=batch_size, collate_fn=collate):
+    for b in DataLoader(ds, batch_size=batch_size, collate_fn=collate_trimmed):
         o = net(b)
         for k in keys:
             out[k].append(getattr(o, k).float().numpy())
@@ -140,7 +149,65 @@ def predict(net: SAML, ds: Dataset, batch_size: int = 256) -> dict[str, np.ndarr
 
 def validate(net: SAML, ds: Dataset, dt: float) -> dict[str, Any]:
     p = predict(net, ds)
-    return compute_metrics(mode_errors(p["loc"], p["prob"], p["fut"], p["fut_mask"]), dt)
+    was_training = net.training
+    out = compute_metrics(mode_errors(p["loc"], p["prob"], p["fut"], p["fut_mask"]), dt)
+    net.train(was_training)
+    return out
+
+
+CURVE_METRICS = ("minADE_1", "minADE_5", "minFDE_5", "RMSE_1s", "RMSE_3s", "RMSE_5s", "MR_5")
+
+
+def curve_row(val: dict[str, Any], cv: dict[str, Any]) -> dict[str, float]:
+    """One learning-curve point: the validation metrics, the worst top-1 % minADE_5 and each one's
+    ratio to constant velocity on the same windows."""
+    row = {k: val[k] for k in CURVE_METRICS if k in val}
+    row["worst_top1_minADE_5"] = val["worst_top1"]["minADE_5"]
+    cv_flat = {k: cv[k] for k in CURVE_METRICS if k in cv}
+    cv_flat["worst_top1_minADE_5"] = cv["worst_top1"]["minADE_5"]
+    row.update({f"{k}/cv": row[k] / cv_flat[k] for k in list(row) if cv_flat.get(k)})
+    return {k: round(float(v), 4) for k, v in row.items()}
+
+
+def constant_velocity_metrics(ds: Dataset, profile: str) -> dict[str, Any]:
+    """``compute_metrics`` of the constant-velocity baseline on ``ds``."""
+    from model.training.evaluate import predict_with_baseline
+
+    p = predict_with_baseline("cv", ds, profile)
+    return compute_metrics(mode_errors(p["loc"], p["prob"], p["fut"], p["fut_mask"]),
+                           get_profile(profile).dt)
+
+
+class _Curve:
+    """``val.csv``: validation metrics against samples seen, every ``every`` samples."""
+
+    def __init__(self, run: Path, every: int | None, val_ds: Dataset | None, profile: str,
+                 samples_done: int = 0) -> None:
+        self.every, self.val_ds, self.dt = every, val_ds, get_profile(profile).dt
+        self.active = bool(every) and val_ds is not None
+        self.path = run / "val.csv"
+        self.cv = constant_velocity_metrics(val_ds, profile) if self.active else {}
+        self.next = (samples_done // every + 1) * every if every else 0
+        if self.active and samples_done == 0:
+            self.path.unlink(missing_ok=True)  # a fresh run starts a fresh curve
+        self.header_written = self.path.is_file()
+
+    def maybe_log(self, net: SAML, samples: int, step: int, seconds: float) -> None:
+        if not self.active or samples < self.next:
+            return
+        self.next = (samples // self.every + 1) * self.every
+        self.log(net, samples, step, seconds)
+
+    def log(self, net: SAML, samples: int, step: int, seconds: float) -> dict[str, float]:
+        row = {"samples": samples, "step": step, "seconds": round(seconds, 1),
+               **curve_row(validate(net, self.val_ds, self.dt), self.cv)}
+        with open(self.path, "a", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(row))
+            if not self.header_written:
+                w.writeheader()
+                self.header_written = True
+            w.writerow(row)
+        return row
 
 
 def _lr_lambda(tc: TrainConfig, total_steps: int):
@@ -152,46 +219,128 @@ def _lr_lambda(tc: TrainConfig, total_steps: int):
     return f
 
 
-def train(tc: TrainConfig) -> dict[str, Any]:
-    """Train one model; returns the summary written to ``train_summary.json``."""
-    rank, world = _dist_info()
-    profile = get_profile(tc.profile)
-    run = Path(tc.out)
-    run.mkdir(parents=True, exist_ok=True)
-    seed_everything(tc.seed)
+STAGES = ("forward", "loss", "backward", "optimizer")
 
+
+def train_step(model: torch.nn.Module, net: SAML, batch, opt: torch.optim.Optimizer,
+               sched: torch.optim.lr_scheduler.LRScheduler, cfg: SAMLConfig,
+               num_train: int) -> tuple[Any, dict[str, float]]:
+    """One optimiser step on ``batch``; returns the loss terms and the seconds of each of
+    ``STAGES`` (what ``saml bench train`` reports). ``model`` is ``net`` or its DDP wrapper."""
+    t0 = time.perf_counter()
+    out = model(batch)
+    t1 = time.perf_counter()
+    terms = saml_loss(out, batch.fut, batch.fut_mask, cfg, num_train=num_train)
+    t2 = time.perf_counter()
+    opt.zero_grad(set_to_none=True)
+    terms.total.backward()
+    t3 = time.perf_counter()
+    torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip)
+    opt.step()
+    sched.step()
+    t4 = time.perf_counter()
+    return terms, dict(zip(STAGES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)))
+
+
+@dataclass
+class TrainingRun:
+    """Everything one run trains with, built by :func:`build_training` (shared by ``train`` and
+    ``saml bench train``, so the benchmark times the real step)."""
+
+    tc: TrainConfig
+    cfg: SAMLConfig
+    net: SAML
+    model: torch.nn.Module  # net, or its DDP wrapper
+    opt: torch.optim.Optimizer
+    sched: torch.optim.lr_scheduler.LRScheduler
+    train_ds: Dataset
+    val_ds: Dataset | None
+    batch_size: int
+    sampler: ShardBlockSampler
+    rank: int
+    world: int
+
+    def loader(self, epoch: int) -> DataLoader:
+        """The training batches of ``epoch`` (shard-aware shuffle, incomplete last batch dropped)."""
+        self.sampler.set_epoch(epoch)
+        return DataLoader(self.train_ds, batch_size=self.batch_size, sampler=self.sampler,
+                          collate_fn=collate_trimmed, drop_last=True, num_workers=self.tc.num_workers)
+
+    def step(self, batch) -> tuple[Any, dict[str, float]]:
+        """One optimiser step (see :func:`train_step`)."""
+        return train_step(self.model, self.net, batch, self.opt, self.sched, self.cfg,
+                          len(self.train_ds))
+
+
+def _build_model(tc: TrainConfig) -> tuple[SAMLConfig, SAML]:
+    if not tc.init_from:
+        cfg = SAMLConfig.for_profile(tc.profile, ablation=tc.ablation, **tc.model_overrides)
+        return cfg, SAML(cfg)
+    loaded = load_checkpoint(tc.init_from, profile=tc.profile)
+    cfg, net = loaded.cfg, loaded.model
+    if tc.ablation != cfg.ablation or tc.model_overrides:
+        # e.g. fine-tune a full model's weights without the CSM, or with other loss weights;
+        # overrides that change the architecture fail the strict load below
+        cfg = cfg.replace(ablation=tc.ablation, **tc.model_overrides)
+        net = SAML(cfg)
+        try:
+            net.load_state_dict(loaded.model.state_dict(), strict=True)
+        except RuntimeError as e:
+            raise ValueError(f"--init-from {tc.init_from} ({loaded.cfg.ablation}) has no weights for "
+                             f"ablation {tc.ablation!r}: {str(e)[:200]}") from None
+    return cfg, net
+
+
+def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
+    """Data sets, model, optimiser and schedule of a run; with ``fit_data_parts`` a fresh model
+    (not fine-tuned) gets its normaliser, TI percentiles and memory from the training split."""
+    rank, world = _dist_info()
+    seed_everything(tc.seed)
+    profile = get_profile(tc.profile)
     train_ds = _subset(_concat(tc.data, tc.profile, "train"), tc.max_train_samples, tc.seed)
-    try:
-        val_ds = _subset(_concat(tc.data, tc.profile, "val"), tc.val_max_samples, tc.seed + 1)
-    except ValueError:
-        val_ds = None  # sources without a validation split: best.pt tracks the training loss
+    val_ds = None  # sources without a validation split: best.pt tracks the training loss
+    if tc.val_max_samples != 0:
+        try:
+            val_ds = _subset(_concat(tc.data, tc.profile, "val"), tc.val_max_samples, tc.seed + 1)
+        except ValueError:
+            pass
     batch_size = tc.batch_size or profile.batch_size
     batch_size = max(1, min(batch_size, len(train_ds) // world))
 
-    if tc.init_from:
-        loaded = load_checkpoint(tc.init_from, profile=tc.profile)
-        cfg, net = loaded.cfg, loaded.model
-        if tc.ablation != cfg.ablation or tc.model_overrides:
-            # e.g. fine-tune a full model's weights without the CSM, or with other loss weights;
-            # overrides that change the architecture fail the strict load below
-            cfg = cfg.replace(ablation=tc.ablation, **tc.model_overrides)
-            net = SAML(cfg)
-            try:
-                net.load_state_dict(loaded.model.state_dict(), strict=True)
-            except RuntimeError as e:
-                raise ValueError(f"--init-from {tc.init_from} ({loaded.cfg.ablation}) has no weights for "
-                                 f"ablation {tc.ablation!r}: {str(e)[:200]}") from None
-    else:
-        cfg = SAMLConfig.for_profile(tc.profile, ablation=tc.ablation, **tc.model_overrides)
-        net = SAML(cfg)
+    cfg, net = _build_model(tc)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps_per_epoch = max(1, len(train_ds) // (batch_size * world))
     total_steps = tc.max_steps or steps_per_epoch * tc.epochs
     sched = torch.optim.lr_scheduler.LambdaLR(opt, _lr_lambda(tc, total_steps))
+    if fit_data_parts and not tc.init_from:
+        setup_loader = DataLoader(train_ds, batch_size=batch_size, collate_fn=collate,
+                                  sampler=ShardBlockSampler(train_ds, seed=tc.seed))
+        n_setup = net.setup_from_data(setup_loader, max_batches=tc.setup_batches)
+        if rank == 0 and tc.progress:
+            print(f"setup from {n_setup} training windows: normaliser, TI percentiles "
+                  f"{[round(x, 3) for x in net.memory.percentiles.tolist()]}, memory bank")
+    model: torch.nn.Module = net
+    if world > 1:
+        model = torch.nn.parallel.DistributedDataParallel(net, find_unused_parameters=True)
+    sampler = ShardBlockSampler(train_ds, seed=tc.seed, rank=rank, world=world)
+    net.train()
+    return TrainingRun(tc, cfg, net, model, opt, sched, train_ds, val_ds, batch_size, sampler,
+                       rank, world)
+
+
+def train(tc: TrainConfig) -> dict[str, Any]:
+    """Train one model; returns the summary written to ``train_summary.json``."""
+    run_dir = Path(tc.out)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    last_path = run_dir / "last.pt"
+    resuming = tc.resume and last_path.is_file()
+    run = build_training(tc, fit_data_parts=not resuming)
+    net, cfg, opt, sched, rank, world = run.net, run.cfg, run.opt, run.sched, run.rank, run.world
+    profile = get_profile(tc.profile)
+    train_ds, val_ds = run.train_ds, run.val_ds
 
     start_epoch, step, best, history = 0, 0, math.inf, []
-    last_path = run / "last.pt"
-    if tc.resume and last_path.is_file():
+    if resuming:
         raw = read_checkpoint(last_path)
         net.load_state_dict(raw["state_dict"])
         opt.load_state_dict(raw["optimizer"])
@@ -199,45 +348,29 @@ def train(tc: TrainConfig) -> dict[str, Any]:
         start_epoch, step, best = raw["epoch"] + 1, raw["step"], raw["best"]
         history = raw["metrics"].get("history", [])
         torch.set_rng_state(raw["rng"])
-    elif not tc.init_from:
-        setup_loader = DataLoader(train_ds, batch_size=batch_size, collate_fn=collate,
-                                  sampler=ShardBlockSampler(train_ds, seed=tc.seed))
-        n_setup = net.setup_from_data(setup_loader, max_batches=tc.setup_batches)
-        if rank == 0 and tc.progress:
-            print(f"setup from {n_setup} training windows: normaliser, TI percentiles "
-                  f"{[round(x, 3) for x in net.memory.percentiles.tolist()]}, memory bank")
 
-    model: torch.nn.Module = net
-    if world > 1:
-        model = torch.nn.parallel.DistributedDataParallel(net, find_unused_parameters=True)
-    sampler = ShardBlockSampler(train_ds, seed=tc.seed, rank=rank, world=world)
     data_info = {"sources": tc.data, "train_split": "train", "val_split": "val" if val_ds else None,
                  "num_train": len(train_ds), "num_val": len(val_ds) if val_ds else 0}
-    logger = _Logger(run, append=tc.resume and start_epoch > 0) if rank == 0 else None
+    logger = _Logger(run_dir, append=tc.resume and start_epoch > 0) if rank == 0 else None
+    curve = _Curve(run_dir, tc.eval_every_samples if rank == 0 else None, val_ds, tc.profile,
+                   samples_done=step * run.batch_size * world)
     t0 = time.time()
     stop = False
     for epoch in range(start_epoch, tc.epochs):
-        sampler.set_epoch(epoch)
-        loader = DataLoader(train_ds, batch_size=batch_size, sampler=sampler, collate_fn=collate,
-                            drop_last=True, num_workers=tc.num_workers)
+        loader = run.loader(epoch)
         net.train()
         bar = tqdm(loader, desc=f"epoch {epoch + 1}/{tc.epochs}", disable=rank != 0 or not tc.progress,
                    dynamic_ncols=True)
         running: dict[str, float] = {}
         for batch in bar:
-            out = model(batch)
-            terms = saml_loss(out, batch.fut, batch.fut_mask, cfg, num_train=len(train_ds))
-            opt.zero_grad(set_to_none=True)
-            terms.total.backward()
-            torch.nn.utils.clip_grad_norm_(net.parameters(), cfg.grad_clip)
-            opt.step()
-            sched.step()
+            terms, _ = run.step(batch)
             step += 1
             vals = {k: float(getattr(terms, k).detach()) for k in LOSS_TERMS}
             running = {k: 0.9 * running.get(k, v) + 0.1 * v for k, v in vals.items()}
             if logger:
                 logger.log(step, epoch, sched.get_last_lr()[0], vals, time.time() - t0)
             bar.set_postfix({k: f"{running[k]:.3f}" for k in ("total", "reg", "cls", "ti", "meta")})
+            curve.maybe_log(net, step * run.batch_size * world, step, time.time() - t0)
             if (tc.max_steps and step >= tc.max_steps) or \
                (tc.max_minutes and time.time() - t0 > 60 * tc.max_minutes):
                 stop = True
@@ -259,19 +392,20 @@ def train(tc: TrainConfig) -> dict[str, Any]:
             save_checkpoint(last_path, net, cfg, data=data_info, metrics=metrics, extra=extra)
             if score < best:
                 best = score
-                save_checkpoint(run / "best.pt", net, cfg, data=data_info, metrics=metrics)
+                save_checkpoint(run_dir / "best.pt", net, cfg, data=data_info, metrics=metrics)
         if stop:
             break
-    summary = {"run": str(run), "profile": tc.profile, "ablation": tc.ablation, "steps": step,
+    summary = {"run": str(run_dir), "profile": tc.profile, "ablation": tc.ablation, "steps": step,
                "epochs_done": len(history), "train_seconds": round(time.time() - t0, 1),
-               "best_val_minADE_5": best, "world_size": world, "batch_size": batch_size,
+               "best_val_minADE_5": best, "world_size": world, "batch_size": run.batch_size,
+               "samples_seen": step * run.batch_size * world, "cv_val": curve_row(curve.cv, curve.cv) if curve.cv else {},
                "data": data_info, "history": history, "train_config": asdict(tc)}
     if rank == 0:
-        (run / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (run_dir / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if logger:
         logger.close()
     if world > 1:  # lets a user (and the DDP test) check that every rank holds the same weights
         sha = state_manifest(net.state_dict(), cfg.to_dict())["weights_sha256"]
-        (run / f"rank{rank}_weights.sha256").write_text(sha + "\n")
+        (run_dir / f"rank{rank}_weights.sha256").write_text(sha + "\n")
         dist.barrier()
     return summary

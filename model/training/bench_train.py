@@ -1,0 +1,103 @@
+"""``saml bench train``: training throughput of the real training step, stage by stage.
+
+Builds the training split, loader and model exactly as ``saml train`` does (same sampler, same
+collate, the same ``trainer.train_step``), fits the data-driven parts on a few batches, runs
+``--warmup`` untimed steps and then times ``--steps`` steps. Each step is split into
+``data_ms`` (waiting for the next batch from the loader), ``forward_ms``, ``loss_ms``,
+``backward_ms`` and ``optimizer_ms`` (gradient clipping, Adam, scheduler).
+
+Printed and written as JSON::
+
+    {"samples_per_s", "step_ms_p50", "batch_size", "threads", "steps",
+     "stages": {"data_ms", "forward_ms", "loss_ms", "backward_ms", "optimizer_ms"}, ...}
+
+``samples_per_s`` is ``batch_size * steps`` over the wall time of the timed steps (data
+included); the stage figures are medians over the timed steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from model.training.trainer import STAGES, TrainConfig, build_training
+
+
+def run_bench_train(data: list[str], profile: str, batch_size: int | None = None, steps: int = 10,
+                    warmup: int = 2, threads: int | None = None, seed: int = 0,
+                    json_out: str | None = None, model_overrides: dict[str, Any] | None = None
+                    ) -> dict[str, Any]:
+    """Time ``steps`` training steps (after ``warmup``); returns the figures (see module doc)."""
+    if threads is not None:
+        torch.set_num_threads(threads)
+    tc = TrainConfig(data=data, profile=profile, batch_size=batch_size, seed=seed, progress=False,
+                     setup_batches=4, val_max_samples=0, model_overrides=model_overrides or {})
+    run = build_training(tc)
+    batches = iter(run.loader(epoch=0))
+    per_stage: dict[str, list[float]] = {k: [] for k in ("data", *STAGES)}
+    step_s: list[float] = []
+    t_start = None
+    for i in range(warmup + steps):
+        if i == warmup:
+            t_start = time.perf_counter()
+        t0 = time.perf_counter()
+        try:
+            batch = next(batches)
+        except StopIteration:  # a small data set: start another epoch
+            batches = iter(run.loader(epoch=i))
+            batch = next(batches)
+        t_data = time.perf_counter() - t0
+        _, stages = run.step(batch)
+        if i >= warmup:
+            per_stage["data"].append(t_data)
+            for k, v in stages.items():
+                per_stage[k].append(v)
+            step_s.append(time.perf_counter() - t0)
+    wall = time.perf_counter() - t_start
+    result = {
+        "samples_per_s": round(run.batch_size * steps / wall, 2),
+        "step_ms_p50": round(float(np.median(step_s)) * 1e3, 1),
+        "batch_size": run.batch_size,
+        "threads": torch.get_num_threads(),
+        "steps": steps,
+        "stages": {f"{k}_ms": round(float(np.median(v)) * 1e3, 1) for k, v in per_stage.items()},
+        "data": data,
+        "profile": profile,
+        "machine": f"{platform.machine()}, {os.cpu_count()} cpus",
+        "load_average": [round(x, 2) for x in os.getloadavg()],
+    }
+    print(json.dumps(result, indent=2))
+    if json_out:
+        Path(json_out).parent.mkdir(parents=True, exist_ok=True)
+        Path(json_out).write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def add_bench_train_command(bsub: argparse._SubParsersAction) -> None:
+    from model.config import PROFILES
+
+    bt = bsub.add_parser("train", help="training throughput (samples/s) and per-stage step time")
+    bt.add_argument("--data", action="append", required=True, help="SOURCE:PATH (repeatable)")
+    bt.add_argument("--profile", choices=sorted(PROFILES), required=True)
+    bt.add_argument("--batch-size", type=int, help="default: the profile's (256 highway, 32 urban)")
+    bt.add_argument("--steps", type=int, default=10, help="timed steps (default 10)")
+    bt.add_argument("--warmup", type=int, default=2, help="untimed steps first (default 2)")
+    bt.add_argument("--threads", type=int, help="torch intra-op threads (default: torch's)")
+    bt.add_argument("--model-config", help="JSON of SAMLConfig overrides")
+    bt.add_argument("--json", help="write the figures here")
+    bt.set_defaults(func=_cmd)
+
+
+def _cmd(args: argparse.Namespace) -> int:
+    overrides = json.loads(args.model_config) if args.model_config else {}
+    run_bench_train(args.data, args.profile, args.batch_size, args.steps, args.warmup, args.threads,
+                    json_out=args.json, model_overrides=overrides)
+    return 0
