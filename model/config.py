@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 ABLATIONS = ("none", "no_btp", "no_iae", "no_csm", "no_maml")
+REG_LOSSES = ("laplace_nll", "mse", "mse_laplace")
 
 
 @dataclass(frozen=True)
@@ -139,7 +140,10 @@ class SAMLConfig:
     neighbor_radius: float = 30.0  # R of the agent density R_ad, metres
     rss: RSSConfig = field(default_factory=RSSConfig)
     # Losses and optimisation
-    reg_loss: str = "laplace_nll"  # or "mse" (the paper's wording)
+    # Regression of the best mode: "mse" (the paper's wording; the scales are not trained),
+    # "laplace_nll" (locations and scales by the Laplace likelihood) or "mse_laplace" (locations
+    # by squared error, scales by the Laplace likelihood at the detached locations).
+    reg_loss: str = "laplace_nll"
     lambda_cls: float = 1.0
     # Mode-classification target: "hard" = one-hot on the best mode (the paper's WTA); "soft" =
     # softmax(-ADE_k / cls_temperature) over modes (detached), which also tells the classifier
@@ -159,8 +163,8 @@ class SAMLConfig:
     def __post_init__(self) -> None:
         if self.ablation not in ABLATIONS:
             raise ValueError(f"ablation must be one of {ABLATIONS}, got {self.ablation!r}")
-        if self.reg_loss not in ("laplace_nll", "mse"):
-            raise ValueError(f"reg_loss must be 'laplace_nll' or 'mse', got {self.reg_loss!r}")
+        if self.reg_loss not in REG_LOSSES:
+            raise ValueError(f"reg_loss must be one of {REG_LOSSES}, got {self.reg_loss!r}")
         if self.cls_target not in ("hard", "soft"):
             raise ValueError(f"cls_target must be 'hard' or 'soft', got {self.cls_target!r}")
         if self.cls_temperature <= 0:

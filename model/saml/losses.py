@@ -3,6 +3,8 @@
 ``total = task + lambda1 * L_ti + lambda2 * L_meta + kl`` with
 
 * ``task = reg + lambda_cls * cls`` (winner-take-all on the mode with the smallest masked ADE;
+  ``reg`` per ``cfg.reg_loss``: Laplace NLL, squared error, or squared error for the locations
+  plus the Laplace NLL of the scales at the detached locations;
   ``cls`` is the cross-entropy against that mode, or against ``softmax(-ADE / T)`` when
   ``cfg.cls_target == "soft"``);
 * ``L_ti``: 1-Wasserstein distance between the sorted Tail Indices and the sorted (detached)
@@ -41,7 +43,7 @@ class LossTerms:
     Attributes:
         total: ``task + lambda1 * ti + lambda2 * meta + kl`` (the one to back-propagate).
         task: ``reg + lambda_cls * cls``.
-        reg: regression loss of the best mode (Laplace NLL or MSE, per ``cfg.reg_loss``).
+        reg: regression loss of the best mode (per ``cfg.reg_loss``).
         cls: ``-log p_{k*}`` (hard target) or ``-sum_k q_k log p_k`` with
             ``q = softmax(-ADE / T)`` (soft target), batch mean (unweighted).
         ti: Tail-Index rank loss ``L_ti``.
@@ -189,8 +191,12 @@ def saml_loss(out: "SAMLOutput", fut: Tensor, fut_mask: Tensor, cfg: SAMLConfig,
     best_mode = mode_ade.argmin(dim=-1)  # [B]
     rows = torch.arange(best_mode.shape[0], device=best_mode.device)
     best_loc = out.loc[rows, best_mode]  # [B, Tf, 2]
+    best_scale = out.scale[rows, best_mode]
     if cfg.reg_loss == "laplace_nll":
-        reg = laplace_nll(best_loc, out.scale[rows, best_mode], fut, mask).mean()
+        reg = laplace_nll(best_loc, best_scale, fut, mask).mean()
+    elif cfg.reg_loss == "mse_laplace":
+        reg = (squared_error(best_loc, fut, mask)
+               + laplace_nll(best_loc.detach(), best_scale, fut, mask)).mean()
     else:
         reg = squared_error(best_loc, fut, mask).mean()
     cls = mode_classification_loss(out.logits, mode_ade, best_mode, cfg)

@@ -65,9 +65,27 @@ def evaluate(data: str, split: str | None = "test", checkpoint: str | None = Non
     preds = predict(loaded.model, ds) if checkpoint is not None else predict_with_baseline(baseline, ds, profile)
     err = mode_errors(preds["loc"], preds["prob"], preds["fut"], preds["fut_mask"])
     metrics = compute_metrics(err, get_profile(profile).dt, rank_by)
+    metrics["mode_calibration"] = mode_calibration(preds, get_profile(profile).dt)
     preds["minFDE_5"] = err.fde[:, :5].min(1)
     preds["minADE_5"] = err.ade[:, :5].min(1)
     return {**metrics, **info}, preds, ds
+
+
+def mode_calibration(preds: dict[str, np.ndarray], dt: float) -> dict[str, Any]:
+    """How much the mode probabilities depend on the input (the ``mode_calibration`` key):
+    ``log_prob_std_windows`` (spread of ``log p`` over windows for a fixed mode, averaged over
+    modes; 0 = an input-independent classifier), ``log_prob_std_modes`` (over modes for a fixed
+    window), ``top_mode_share`` (``[K]``, how often each mode ranks first), and the
+    mode-choice diagnostic's most-likely vs oracle ``RMSE_{s}s`` at the last whole second."""
+    from model.training.mode_choice import mode_choice
+
+    mc = mode_choice(preds["loc"], preds["prob"], preds["fut"], preds["fut_mask"], dt)
+    last = max((k for k in mc if k.startswith("RMSE_")), key=lambda k: int(k[5:-1]), default=None)
+    out = {k: mc[k] for k in ("log_prob_std_windows", "log_prob_std_modes", "top_mode_share",
+                              "best_mode_share")}
+    if last is not None:
+        out.update({f"top1_{last}": mc[last], f"oracle_{last}": mc[f"oracle_{last}"]})
+    return out
 
 
 def format_metrics(m: dict[str, Any]) -> str:

@@ -87,3 +87,29 @@ def test_evaluate_checkpoint_and_baseline_have_spec_keys(run, shards):
             assert set(res[f"worst_top{p}"]) == {"minADE_5", "minFDE_5"}
     assert m["num_samples"] == b["num_samples"] == 18
     assert preds["loc"].shape == (18, 6, 25, 2)
+
+
+def test_evaluate_reports_mode_calibration(run, shards):
+    out, _ = run
+    m, _, _ = evaluate(f"sim:{shards}", "test", checkpoint=str(out / "best.pt"))
+    cal = m["mode_calibration"]
+    assert len(cal["top_mode_share"]) == 6 and abs(sum(cal["top_mode_share"]) - 1) < 1e-3
+    assert cal["log_prob_std_windows"] >= 0 and cal["log_prob_std_modes"] > 0
+    assert cal["oracle_RMSE_5s"] <= cal["top1_RMSE_5s"] + 1e-9  # the oracle reads the answer
+    cv, _, _ = evaluate(f"sim:{shards}", "test", baseline="cv", profile="highway")
+    assert cv["mode_calibration"]["top_mode_share"] == [1.0]
+    assert cv["mode_calibration"]["log_prob_std_windows"] == 0.0
+
+
+def test_learning_curve_rows_every_n_samples(shards, tmp_path):
+    tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path), epochs=2, batch_size=16,
+                     warmup_steps=2, progress=False, model_overrides=SMALL, eval_every_samples=64)
+    summary = train(tc)
+    rows = list(csv.DictReader(open(tmp_path / "val.csv")))
+    steps_per_epoch = summary["data"]["num_train"] // 16
+    assert [int(r["samples"]) for r in rows] == list(range(64, 16 * 2 * steps_per_epoch + 1, 64))
+    for r in rows:
+        assert float(r["minADE_5"]) <= float(r["minADE_1"]) + 1e-6
+        ratio = float(r["minADE_1"]) / summary["cv_val"]["minADE_1"]
+        assert abs(float(r["minADE_1/cv"]) - ratio) < 1e-3
+    assert summary["samples_seen"] == 16 * summary["steps"]
