@@ -146,6 +146,8 @@ class Batch:
         lane_shape_index: optional ``[B, L]`` int64, row of each lane slot in
             ``lane_shape_points`` (-1 where padded). With these three the model encodes each
             distinct segment's shape once (shapes are frame-invariant) instead of once per slot.
+        tail_metrics: optional ``[B, 14]`` float32 raw tail metrics of each row's history,
+            computed ahead of training (they depend on the inputs only, not on the weights).
     """
 
     hist: torch.Tensor
@@ -164,6 +166,7 @@ class Batch:
     lane_shape_points: torch.Tensor | None = None
     lane_shape_mask: torch.Tensor | None = None
     lane_shape_index: torch.Tensor | None = None
+    tail_metrics: torch.Tensor | None = None
 
     TENSOR_FIELDS = (
         "hist", "hist_mask", "agent_type", "agent_size", "lanes", "lane_mask",
@@ -180,7 +183,7 @@ class Batch:
 
     def to(self, device: torch.device | str) -> "Batch":
         kw = {f.name: getattr(self, f.name) for f in fields(self)}
-        for name in self.TENSOR_FIELDS + self.SHARED_LANE_FIELDS + ("lane_shape_index",):
+        for name in self.TENSOR_FIELDS + self.SHARED_LANE_FIELDS + ("lane_shape_index", "tail_metrics"):
             if kw[name] is not None:
                 kw[name] = kw[name].to(device)
         return Batch(**kw)
@@ -194,6 +197,8 @@ class Batch:
         if self.has_shared_lanes:
             kw.update({name: getattr(self, name) for name in self.SHARED_LANE_FIELDS})
             kw["lane_shape_index"] = self.lane_shape_index[idx]
+        if self.tail_metrics is not None:
+            kw["tail_metrics"] = self.tail_metrics[idx]
         return Batch(**kw)
 
     def trimmed(self) -> "Batch":

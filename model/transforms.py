@@ -259,6 +259,7 @@ class Sample:
     target_id: str
     labels: dict[str, int] = field(default_factory=dict)
     lane_index: np.ndarray | None = None  # [L] index into the scene's LaneSegments (-1: padding)
+    tail_metrics: np.ndarray | None = None  # [14] raw tail metrics, when computed ahead of training
 
 
 @dataclass
@@ -451,4 +452,6 @@ def collate(samples: list[Sample]) -> Batch:
         theta=torch.tensor([s.theta for s in samples], dtype=torch.float64),
         t_now=torch.tensor([s.t_now for s in samples], dtype=torch.float64),
         scene_ids=[s.scene_id for s in samples], target_ids=[s.target_id for s in samples],
+        tail_metrics=(stack("tail_metrics", torch.float32)
+                      if all(s.tail_metrics is not None for s in samples) else None),
     )

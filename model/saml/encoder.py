@@ -134,11 +134,11 @@ class SequenceGRU(nn.Module):
         return out, last_valid(out, mask)
 
 
-def packing_rows(mask: Tensor) -> Tensor | None:
-    """Indices of the rows of ``mask [N, T]`` with a valid step, or None where every row has one
-    or where the graph is being traced for export (an export keeps the dense, shape-static
-    path; eager training and evaluation skip the padded rows)."""
-    if torch.jit.is_tracing() or torch.jit.is_scripting():
+def packing_rows(mask: Tensor, enabled: bool = True) -> Tensor | None:
+    """Indices of the rows of ``mask [N, T]`` with a valid step, or None where every row has one,
+    where ``enabled`` is False, or where the graph is being traced for export (an export keeps
+    the dense, shape-static path; eager training and evaluation skip the padded rows)."""
+    if not enabled or torch.jit.is_tracing() or torch.jit.is_scripting():
         return None
     rows = mask.any(-1).nonzero().flatten()
     return None if rows.numel() == mask.shape[0] else rows
@@ -226,6 +226,7 @@ class InteractionAwareEncoder(nn.Module):
         self.mode_queries = nn.Parameter(torch.randn(cfg.num_modes, d) * 0.5)  # Q
         self.agent_cross_attention = AttentionBlock(d, cfg.attn_heads, cfg.dropout)
         self.lane_cross_attention = AttentionBlock(d, cfg.attn_heads, cfg.dropout)
+        self.skip_padded_rows = True  # eager only: the GRUs skip rows with no valid step
 
     def lane_shapes(self, lanes: Tensor, lane_mask: Tensor) -> Tensor:
         """``lanes [B, L, P, 2]``, ``lane_mask [B, L, P]`` -> shape features ``[B, L, D]``.
@@ -234,7 +235,7 @@ class InteractionAwareEncoder(nn.Module):
         does not depend on the frame the points are given in: a static map's segments can be
         encoded once, in any frame, and reused for every target and frame (``lane_shapes`` is
         the expensive part of the lane path; the per-target pose encoding is cheap)."""
-        rows = packing_rows(lane_mask.flatten(0, 1))
+        rows = packing_rows(lane_mask.flatten(0, 1), self.skip_padded_rows)
         if rows is None:
             x = self._lane_point_embedding(lanes, lane_mask)
             _, last = self.lane_gru(x.flatten(0, 1), lane_mask.flatten(0, 1))
@@ -280,7 +281,7 @@ class InteractionAwareEncoder(nn.Module):
         """``[B, N, T, D]``, ``[B, N, T]`` -> ``F_n [B, N, D]``."""
         # flatten / reshape_as export to fewer shape nodes than reshapes to computed sizes
         flat_emb, flat_mask = emb.flatten(0, 1), mask.flatten(0, 1)
-        rows = packing_rows(flat_mask)
+        rows = packing_rows(flat_mask, self.skip_padded_rows)
         if rows is not None:  # only the neighbour slots that exist (same values, less work)
             flat_emb, flat_mask = flat_emb[rows], flat_mask[rows]
         _, last = self.neighbour_gru(flat_emb, flat_mask)

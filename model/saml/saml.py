@@ -154,14 +154,15 @@ class SAML(nn.Module):
     def forward(self, batch: Batch, lane_cache: Optional[Tensor] = None,
                 mc_noise: Optional[Tensor] = None) -> SAMLOutput:
         """Forecast every row of ``batch``. ``lane_cache [B, L, D]`` from :meth:`lane_shapes` (of
-        the same segments as ``batch.lanes``) skips the lane GRU; ``mc_noise [S, num_noise]``
+        the same segments as ``batch.lanes``) skips the lane GRU; ``batch.tail_metrics`` (computed
+        ahead, e.g. by the trainer) skips the tail metrics; ``mc_noise [S, num_noise]``
         adds the TI's Monte Carlo std. A batch with shared lane segments
         (``model.lane_sharing``) has each distinct segment's shape encoded once."""
         if lane_cache is None and batch.has_shared_lanes:
             lane_cache = self.shared_lane_shapes(batch)
         lane_feat, lane_valid = self.encode_lanes(batch.lanes, batch.lane_mask, lane_cache)
         return self._forward(batch.hist, batch.hist_mask, batch.agent_type, batch.agent_size,
-                             lane_feat, lane_valid, mc_noise)
+                             lane_feat, lane_valid, mc_noise, batch.tail_metrics)
 
     def forward_tensors(self, hist: Tensor, hist_mask: Tensor, agent_type: Tensor,
                         agent_size: Tensor, lanes: Tensor, lane_mask: Tensor,
@@ -188,11 +189,13 @@ class SAML(nn.Module):
         return out.loc, out.scale, out.prob, out.ti, ti_std, out.metrics, out.category
 
     def _forward(self, hist: Tensor, hist_mask: Tensor, agent_type: Tensor, agent_size: Tensor,
-                 lane_feat: Tensor, lane_valid: Tensor, mc_noise: Optional[Tensor]) -> SAMLOutput:
-        # The metrics depend on the inputs only (no parameters): skip their backward graph
-        # unless a caller differentiates with respect to the history itself.
-        with torch.set_grad_enabled(torch.is_grad_enabled() and hist.requires_grad):
-            metrics = self.tail_metrics(hist, hist_mask, agent_type, agent_size)
+                 lane_feat: Tensor, lane_valid: Tensor, mc_noise: Optional[Tensor],
+                 metrics: Optional[Tensor] = None) -> SAMLOutput:
+        if metrics is None:
+            # The metrics depend on the inputs only (no parameters): skip their backward graph
+            # unless a caller differentiates with respect to the history itself.
+            with torch.set_grad_enabled(torch.is_grad_enabled() and hist.requires_grad):
+                metrics = self.tail_metrics(hist, hist_mask, agent_type, agent_size)
         metrics_norm = self.normalizer(metrics)
         m_intr, m_inter = metrics_norm[:, :NUM_INTRINSIC], metrics_norm[:, NUM_INTRINSIC:]
         btp = self.perceiver(m_intr, m_inter)

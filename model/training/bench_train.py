@@ -12,7 +12,9 @@ Printed and written as JSON::
      "stages": {"data_ms", "forward_ms", "loss_ms", "backward_ms", "optimizer_ms"}, ...}
 
 ``samples_per_s`` is ``batch_size * steps`` over the wall time of the timed steps (data
-included); the stage figures are medians over the timed steps.
+included); the stage figures are medians over the timed steps. ``--without LEVER`` turns one
+of the training-speed levers off (``LEVERS``; each changes the work, not the numbers), so
+each one's share can be measured with the same command.
 """
 
 from __future__ import annotations
@@ -31,15 +33,23 @@ import torch
 from model.training.trainer import STAGES, TrainConfig, build_training
 
 
+LEVERS = ("precompute_tail_metrics", "trim_padding", "share_lanes", "skip_padded_rows")
+
+
 def run_bench_train(data: list[str], profile: str, batch_size: int | None = None, steps: int = 10,
                     warmup: int = 2, threads: int | None = None, seed: int = 0,
-                    json_out: str | None = None, model_overrides: dict[str, Any] | None = None
-                    ) -> dict[str, Any]:
-    """Time ``steps`` training steps (after ``warmup``); returns the figures (see module doc)."""
+                    json_out: str | None = None, model_overrides: dict[str, Any] | None = None,
+                    without: tuple[str, ...] = (), workers: int = 0) -> dict[str, Any]:
+    """Time ``steps`` training steps (after ``warmup``); returns the figures (see module doc).
+    ``without`` turns training-speed levers (``LEVERS``) off, to measure each one."""
+    unknown = set(without) - set(LEVERS)
+    if unknown:
+        raise ValueError(f"unknown lever(s) {sorted(unknown)}; choose from {LEVERS}")
     if threads is not None:
         torch.set_num_threads(threads)
     tc = TrainConfig(data=data, profile=profile, batch_size=batch_size, seed=seed, progress=False,
-                     setup_batches=4, val_max_samples=0, model_overrides=model_overrides or {})
+                     setup_batches=4, val_max_samples=0, model_overrides=model_overrides or {},
+                     num_workers=workers, **{lever: False for lever in without})
     run = build_training(tc)
     batches = iter(run.loader(epoch=0))
     per_stage: dict[str, list[float]] = {k: [] for k in ("data", *STAGES)}
@@ -68,6 +78,8 @@ def run_bench_train(data: list[str], profile: str, batch_size: int | None = None
         "batch_size": run.batch_size,
         "threads": torch.get_num_threads(),
         "steps": steps,
+        "levers_off": sorted(without),
+        "workers": workers,
         "stages": {f"{k}_ms": round(float(np.median(v)) * 1e3, 1) for k, v in per_stage.items()},
         "data": data,
         "profile": profile,
@@ -91,6 +103,10 @@ def add_bench_train_command(bsub: argparse._SubParsersAction) -> None:
     bt.add_argument("--steps", type=int, default=10, help="timed steps (default 10)")
     bt.add_argument("--warmup", type=int, default=2, help="untimed steps first (default 2)")
     bt.add_argument("--threads", type=int, help="torch intra-op threads (default: torch's)")
+    bt.add_argument("--without", action="append", default=[], choices=LEVERS,
+                    help="turn a training-speed lever off (repeatable), to measure what it gives")
+    bt.add_argument("--workers", type=int, default=0,
+                    help="DataLoader worker processes (default 0: batches built on the training thread)")
     bt.add_argument("--model-config", help="JSON of SAMLConfig overrides")
     bt.add_argument("--json", help="write the figures here")
     bt.set_defaults(func=_cmd)
@@ -99,5 +115,6 @@ def add_bench_train_command(bsub: argparse._SubParsersAction) -> None:
 def _cmd(args: argparse.Namespace) -> int:
     overrides = json.loads(args.model_config) if args.model_config else {}
     run_bench_train(args.data, args.profile, args.batch_size, args.steps, args.warmup, args.threads,
-                    json_out=args.json, model_overrides=overrides)
+                    json_out=args.json, model_overrides=overrides, without=tuple(args.without),
+                    workers=args.workers)
     return 0

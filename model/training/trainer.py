@@ -21,7 +21,7 @@ import math
 import os
 import random
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -65,16 +65,62 @@ class TrainConfig:
     setup_batches: int = 20
     init_from: str | None = None  # fine-tune from this checkpoint's weights
     resume: bool = False
-    num_workers: int = 0
+    num_workers: int = 0  # DataLoader worker processes (0: batches built on the training thread)
     progress: bool = True
     model_overrides: dict[str, Any] = field(default_factory=dict)
     eval_every_samples: int | None = None  # learning curve: validate every so many samples
+    # training-speed levers (``saml bench train --without`` measures each one)
+    precompute_tail_metrics: bool = True  # once per run instead of once per step
+    trim_padding: bool = True  # batches cut to their largest scene
+    share_lanes: bool = True  # each distinct lane segment of a batch encoded once
+    skip_padded_rows: bool = True  # the neighbour and lane GRUs run over existing rows only
 
 
-def collate_trimmed(samples: list) -> Batch:
-    """``collate`` with the padding cut to the batch's largest scene (``Batch.trimmed``) and the
-    lane segments that several rows see encoded once (``share_lane_segments``)."""
-    return share_lane_segments(collate(samples).trimmed())
+@dataclass(frozen=True)
+class BatchCollator:
+    """``collate`` plus the training-speed levers that change the work, not the numbers:
+    ``trim`` cuts the padding to the batch's largest scene (``Batch.trimmed``), ``share_lanes``
+    has the lane segments that several rows see encoded once (``share_lane_segments``)."""
+
+    trim: bool = True
+    share_lanes: bool = True
+
+    def __call__(self, samples: list) -> Batch:
+        batch = collate(samples)
+        if self.trim:
+            batch = batch.trimmed()
+        return share_lane_segments(batch) if self.share_lanes else batch
+
+
+collate_trimmed = BatchCollator()
+
+
+class WithTailMetrics(Dataset):
+    """``ds`` with each sample's raw tail metrics ``[14]`` attached (``Sample.tail_metrics``).
+
+    The metrics depend on the history only, not on the weights: computed once per run
+    (:func:`tail_metrics_of`), they leave the training step. Same indices as ``ds``."""
+
+    def __init__(self, ds: Dataset, values: np.ndarray) -> None:
+        if len(values) != len(ds):
+            raise ValueError(f"{len(values)} metric rows for {len(ds)} samples")
+        self.ds, self.values = ds, values
+
+    def __len__(self) -> int:
+        return len(self.ds)
+
+    def __getitem__(self, i: int):
+        return replace(self.ds[i], tail_metrics=self.values[i])
+
+
+@torch.no_grad()
+def tail_metrics_of(net: SAML, ds: Dataset, progress: bool = False, batch_size: int = 512) -> np.ndarray:
+    """``[N, 14]`` float32 raw tail metrics of every sample of ``ds``, in order."""
+    out = []
+    batches = DataLoader(ds, batch_size=batch_size, collate_fn=collate_trimmed)
+    for b in tqdm(batches, desc="tail metrics", disable=not progress, leave=False):
+        out.append(net.tail_metrics(b.hist, b.hist_mask, b.agent_type, b.agent_size).float().numpy())
+    return np.concatenate(out) if out else np.zeros((0, 14), np.float32)
 
 
 def seed_everything(seed: int) -> None:
@@ -264,7 +310,8 @@ class TrainingRun:
         """The training batches of ``epoch`` (shard-aware shuffle, incomplete last batch dropped)."""
         self.sampler.set_epoch(epoch)
         return DataLoader(self.train_ds, batch_size=self.batch_size, sampler=self.sampler,
-                          collate_fn=collate_trimmed, drop_last=True, num_workers=self.tc.num_workers)
+                          collate_fn=BatchCollator(self.tc.trim_padding, self.tc.share_lanes),
+                          drop_last=True, num_workers=self.tc.num_workers)
 
     def step(self, batch) -> tuple[Any, dict[str, float]]:
         """One optimiser step (see :func:`train_step`)."""
@@ -308,6 +355,7 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     batch_size = max(1, min(batch_size, len(train_ds) // world))
 
     cfg, net = _build_model(tc)
+    net.encoder.skip_padded_rows = tc.skip_padded_rows
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps_per_epoch = max(1, len(train_ds) // (batch_size * world))
     total_steps = tc.max_steps or steps_per_epoch * tc.epochs
@@ -323,6 +371,8 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(net, find_unused_parameters=True)
     sampler = ShardBlockSampler(train_ds, seed=tc.seed, rank=rank, world=world)
+    if tc.precompute_tail_metrics:
+        train_ds = WithTailMetrics(train_ds, tail_metrics_of(net, train_ds, tc.progress and rank == 0))
     net.train()
     return TrainingRun(tc, cfg, net, model, opt, sched, train_ds, val_ds, batch_size, sampler,
                        rank, world)

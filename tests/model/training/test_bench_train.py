@@ -1,4 +1,5 @@
 import json
+from dataclasses import replace
 
 import torch
 
@@ -23,8 +24,8 @@ def test_bench_train_reports_the_spec_keys(tmp_path):
 
 
 def test_training_batches_give_the_same_loss_and_gradients_as_padded_ones(tmp_path):
-    """The throughput levers (padding trimmed to the batch, padded rows skipped by the GRUs,
-    shared lane segments) change the work, not the numbers."""
+    """The throughput levers (tail metrics computed ahead, padding trimmed to the batch, padded
+    rows skipped by the GRUs, shared lane segments) change the work, not the numbers."""
     shards = write_synthetic_shards(tmp_path / "sim", n=64)
     run = build_training(TrainConfig(data=[f"sim:{shards}"], batch_size=16, progress=False,
                                      val_max_samples=0, model_overrides=SMALL))
@@ -37,7 +38,9 @@ def test_training_batches_give_the_same_loss_and_gradients_as_padded_ones(tmp_pa
         terms.total.backward()
         return terms.total.detach(), [p.grad.clone() for p in run.net.parameters() if p.grad is not None]
 
-    padded, fast = collate(samples), collate_trimmed(samples)
+    assert all(s.tail_metrics is not None for s in samples)
+    padded = collate([replace(s, tail_metrics=None) for s in samples])  # metrics in the forward
+    fast = collate_trimmed(samples)
     assert fast.hist.shape[1] < padded.hist.shape[1] and fast.lanes.shape[1] < padded.lanes.shape[1]
     assert fast.lane_shape_points.shape[0] < int(fast.lane_mask.any(-1).sum())
     (l1, g1), (l2, g2) = loss_and_grads(padded), loss_and_grads(fast)
