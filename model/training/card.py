@@ -20,31 +20,59 @@ from model.training.evaluate import evaluate
 KEYS = ("minADE_1", "minADE_5", "minFDE_1", "minFDE_5", "MR_5", "RMSE_1s", "RMSE_3s", "RMSE_5s", "RMSE_6s")
 
 
-def build_card(ckpt: str | Path, data: str, summary: dict[str, Any] | None, datacard: dict[str, Any] | None,
-               command: str) -> dict[str, Any]:
-    raw = read_checkpoint(ckpt)
-    model, _, _ = evaluate(data, "test", checkpoint=str(ckpt))
-    cv, _, _ = evaluate(data, "test", baseline="cv", profile=raw["config"]["profile"])
-    pick = lambda m: {k: round(m[k], 4) for k in KEYS if k in m} | {  # noqa: E731
+def _pick(m: dict[str, Any]) -> dict[str, Any]:
+    return {k: round(m[k], 4) for k in KEYS if k in m} | {
         "worst_top1": {k: round(v, 4) for k, v in m["worst_top1"].items()},
         "worst_top5": {k: round(v, 4) for k, v in m["worst_top5"].items()}}
+
+
+def _ratios(model: dict[str, Any], cv: dict[str, Any]) -> dict[str, float]:
+    """SAML over constant velocity per card metric (worst top-1 % by its minADE_5)."""
+    out = {k: round(model[k] / cv[k], 4) for k in model if k in cv and isinstance(model[k], float) and cv[k]}
+    out["worst_top1_minADE_5"] = round(model["worst_top1"]["minADE_5"] / cv["worst_top1"]["minADE_5"], 4)
+    return out
+
+
+def compare_with_cv(ckpt: str | Path, data: str, split: str | None, profile: str) -> dict[str, Any]:
+    """SAML and constant velocity on the same windows of ``data``'s ``split``, and their ratios."""
+    model, _, _ = evaluate(data, split, checkpoint=str(ckpt))
+    cv, _, _ = evaluate(data, split, baseline="cv", profile=profile)
+    return {"split": split or "all", "num_samples": model["num_samples"], "saml": _pick(model),
+            "cv": _pick(cv), "ratio": _ratios(_pick(model), _pick(cv)),
+            "mode_calibration": model["mode_calibration"]}
+
+
+def build_card(ckpt: str | Path, data: str, summary: dict[str, Any] | None, datacard: dict[str, Any] | None,
+               command: str, real: list[str] = ()) -> dict[str, Any]:
+    """The card of ``ckpt``: its test split of ``data`` beside CV, and every ``real``
+    ``SOURCE:PATH[@SPLIT]`` (default split ``test``) the same way."""
+    raw = read_checkpoint(ckpt)
+    profile = raw["config"]["profile"]
+    test = compare_with_cv(ckpt, data, "test", profile)
+    real_data = {}
+    for spec in real:
+        source, _, split = spec.partition("@")
+        real_data[spec] = compare_with_cv(ckpt, source, split or "test", profile)
     return {
         "name": "saml", "profile": raw["config"]["profile"], "ablation": raw["config"]["ablation"],
         "code_version": raw["code_version"], "weights_sha256": raw["manifest"]["weights_sha256"],
         "parameters": load_checkpoint(ckpt).model.parameter_count(),
         "data": {"source": data, "num_train": raw["data"].get("num_train"), "num_val": raw["data"].get("num_val"),
-                 "num_test": model["num_samples"],
+                 "num_test": test["num_samples"],
                  "seed": (datacard or {}).get("seed"), "windows": (datacard or {}).get("counts")},
         "training": {"seconds": (summary or {}).get("train_seconds"), "steps": (summary or {}).get("steps"),
                      "epochs": (summary or {}).get("epochs_done"), "batch_size": (summary or {}).get("batch_size"),
+                     "samples_seen": (summary or {}).get("samples_seen"),
+                     "curve": (summary or {}).get("curve"),
                      "machine": f"{platform.machine()}, {torch.get_num_threads()} torch threads"},
-        "test": {"saml": pick(model), "cv": pick(cv)},
+        "test": {"saml": test["saml"], "cv": test["cv"], "ratio": test["ratio"],
+                 "mode_calibration": test["mode_calibration"]},
+        "real_data": real_data,
         "reproduce": command,
     }
 
 
 def format_card(c: dict[str, Any]) -> str:
-    rows = [k for k in KEYS if k in c["test"]["saml"]]
     t = c["training"]
     lines = [f"# SAML model card: {c['profile']}", "",
              f"- weights sha256 `{c['weights_sha256']}`, code {c['code_version']}, {c['parameters']} parameters",
@@ -52,23 +80,39 @@ def format_card(c: dict[str, Any]) -> str:
              f"{c['data']['num_val']} val, {c['data']['num_test']} test windows",
              f"- training: {t['seconds']} s, {t['steps']} steps, {t['epochs']} epochs, batch {t['batch_size']} "
              f"({t['machine']})",
-             f"- reproduce: `{c['reproduce']}`", "",
-             "| metric (test) | SAML | constant velocity |", "|---|---|---|"]
-    for k in rows:
-        lines.append(f"| {k} | {c['test']['saml'][k]:.3f} | {c['test']['cv'][k]:.3f} |")
-    for k in ("worst_top1", "worst_top5"):
-        s, v = c["test"]["saml"][k], c["test"]["cv"][k]
-        lines.append(f"| {k} minADE_5/minFDE_5 | {s['minADE_5']:.2f}/{s['minFDE_5']:.2f} | "
-                     f"{v['minADE_5']:.2f}/{v['minFDE_5']:.2f} |")
+             f"- reproduce: `{c['reproduce']}`"]
+    if t.get("samples_seen"):
+        lines.append(f"- samples seen: {t['samples_seen']}; learning curve: `{t.get('curve')}`")
+    lines += ["", *_comparison_table("test", c["test"])]
+    for spec, block in c.get("real_data", {}).items():
+        lines += ["", f"Real data `{spec}` ({block['num_samples']} windows):", "",
+                  *_comparison_table(block["split"], block)]
     return "\n".join(lines) + "\n"
 
 
+def _comparison_table(split: str, block: dict[str, Any]) -> list[str]:
+    saml, cv = block["saml"], block["cv"]
+    ratio = block.get("ratio") or _ratios(saml, cv)
+    lines = [f"| metric ({split}) | SAML | constant velocity | SAML / CV |", "|---|---|---|---|"]
+    for k in (k for k in KEYS if k in saml):
+        lines.append(f"| {k} | {saml[k]:.3f} | {cv[k]:.3f} | {ratio[k]:.2f} |")
+    for k in ("worst_top1", "worst_top5"):
+        s, v = saml[k], cv[k]
+        lines.append(f"| {k} minADE_5/minFDE_5 | {s['minADE_5']:.2f}/{s['minFDE_5']:.2f} | "
+                     f"{v['minADE_5']:.2f}/{v['minFDE_5']:.2f} | {s['minADE_5'] / v['minADE_5']:.2f} |")
+    cal = block.get("mode_calibration")
+    if cal:
+        lines.append(f"\nMode calibration: std of log p between windows {cal['log_prob_std_windows']:.2f}, "
+                     f"top-mode share {cal['top_mode_share']}")
+    return lines
+
+
 def write_card(ckpt: str | Path, data: str, summary_json: str | None, datacard_json: str | None,
-               command: str) -> dict[str, Any]:
+               command: str, real: list[str] = ()) -> dict[str, Any]:
     ckpt = Path(ckpt)
     summary = json.loads(Path(summary_json).read_text()) if summary_json else None
     datacard = json.loads(Path(datacard_json).read_text()) if datacard_json else None
-    card = build_card(ckpt, data, summary, datacard, command)
+    card = build_card(ckpt, data, summary, datacard, command, real)
     (ckpt.parent / "card.json").write_text(json.dumps(card, indent=2) + "\n")
     (ckpt.parent / "card.md").write_text(format_card(card))
     raw = torch.load(ckpt, map_location="cpu", weights_only=False)
@@ -85,8 +129,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--summary", help="train_summary.json of the run")
     ap.add_argument("--datacard", help="datacard.json of simulated data")
     ap.add_argument("--command", default="", help="the command that reproduces the checkpoint")
+    ap.add_argument("--real", action="append", default=[],
+                    help="SOURCE:PATH[@SPLIT] of real data to score beside CV too (repeatable; split test)")
     a = ap.parse_args(argv)
-    print(format_card(write_card(a.checkpoint, a.data, a.summary, a.datacard, a.command)))
+    print(format_card(write_card(a.checkpoint, a.data, a.summary, a.datacard, a.command, a.real)))
     return 0
 
 

@@ -237,6 +237,8 @@ class _Curve:
         if self.active and samples_done == 0:
             self.path.unlink(missing_ok=True)  # a fresh run starts a fresh curve
         self.header_written = self.path.is_file()
+        self.rows = ([{k: float(v) for k, v in r.items()} for r in csv.DictReader(open(self.path))]
+                     if self.header_written else [])
 
     def maybe_log(self, net: SAML, samples: int, step: int, seconds: float) -> None:
         if not self.active or samples < self.next:
@@ -253,7 +255,13 @@ class _Curve:
                 w.writeheader()
                 self.header_written = True
             w.writerow(row)
+        self.rows.append(row)
         return row
+
+    def summary(self) -> list[dict[str, float]]:
+        """The curve as CV ratios against samples seen (what a model card records)."""
+        keys = ("samples", "minADE_1/cv", "minADE_5/cv", "worst_top1_minADE_5/cv")
+        return [{k: r[k] for k in keys if k in r} for r in self.rows]
 
 
 def _lr_lambda(tc: TrainConfig, total_steps: int):
@@ -448,7 +456,8 @@ def train(tc: TrainConfig) -> dict[str, Any]:
     summary = {"run": str(run_dir), "profile": tc.profile, "ablation": tc.ablation, "steps": step,
                "epochs_done": len(history), "train_seconds": round(time.time() - t0, 1),
                "best_val_minADE_5": best, "world_size": world, "batch_size": run.batch_size,
-               "samples_seen": step * run.batch_size * world, "cv_val": curve_row(curve.cv, curve.cv) if curve.cv else {},
+               "samples_seen": step * run.batch_size * world,
+               "cv_val": curve_row(curve.cv, curve.cv) if curve.cv else {}, "curve": curve.summary(),
                "data": data_info, "history": history, "train_config": asdict(tc)}
     if rank == 0:
         (run_dir / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
