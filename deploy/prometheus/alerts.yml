@@ -42,7 +42,7 @@ groups:
 
       - alert: SamlServerErrors
         expr: |
-          sum(rate(saml_errors_total{code=~"5..|INTERNAL|UNAVAILABLE|RESOURCE_EXHAUSTED"}[5m]))
+          sum(rate(saml_errors_total{code=~"5..|INTERNAL|UNAVAILABLE|RESOURCE_EXHAUSTED|DEADLINE_EXCEEDED"}[5m]))
             / sum(rate(saml_request_duration_seconds_count{endpoint=~"/predict|Predict|StreamPredict"}[5m]))
             > 0.01
         for: 5m
@@ -50,7 +50,7 @@ groups:
           severity: critical
         annotations:
           summary: "More than 1% of forecasts fail on the server side"
-          description: "{{ $value | humanizePercentage }} of forecasts answered 503 / INTERNAL / UNAVAILABLE / RESOURCE_EXHAUSTED."
+          description: "{{ $value | humanizePercentage }} of forecasts answered 503 / INTERNAL / UNAVAILABLE / RESOURCE_EXHAUSTED / DEADLINE_EXCEEDED (client hang-ups are saml_client_disconnects_total, not errors)."
 
       - alert: SamlNotReady
         expr: saml_model_ready == 0 or up{job="saml"} == 0

@@ -61,7 +61,7 @@ def test_compose_file_wires_service_prometheus_and_grafana():
     compose = load_yaml(REPO / "docker-compose.yml")
     services = compose["services"]
     assert set(services) == {"saml", "prometheus", "grafana"}
-    assert {"8000:8000", "50051:50051"} <= set(services["saml"]["ports"])
+    assert {"127.0.0.1:8000:8000", "127.0.0.1:50051:50051"} <= {default_port(p) for p in services["saml"]["ports"]}
     for name in ("prometheus", "grafana"):
         for volume in services[name]["volumes"]:
             host = volume.split(":")[0]
@@ -70,6 +70,23 @@ def test_compose_file_wires_service_prometheus_and_grafana():
     [job] = prom["scrape_configs"]
     assert job["static_configs"][0]["targets"] == ["saml:8000"] and job["metrics_path"] == "/metrics"
     assert prom["rule_files"] == ["/etc/prometheus/alerts.yml"]
+
+
+def default_port(mapping: str) -> str:
+    """A compose port mapping with ``${VAR:-default}`` replaced by its default (no environment)."""
+    return re.sub(r"\$\{[A-Z_]+:-([^}]*)\}", r"\1", mapping)
+
+
+def test_compose_publishes_on_loopback_and_grafana_needs_a_password():
+    """Issue 11: every published port binds 127.0.0.1 unless SAML_BIND_ADDRESS says otherwise;
+    Grafana has no anonymous viewer and its admin password comes from the environment (compose
+    refuses to start without it, so Grafana's default admin/admin is never live)."""
+    services = load_yaml(REPO / "docker-compose.yml")["services"]
+    ports = [default_port(p) for svc in services.values() for p in svc.get("ports", [])]
+    assert len(ports) == 4 and all(p.startswith("127.0.0.1:") for p in ports), ports
+    env = services["grafana"]["environment"]
+    assert env["GF_AUTH_ANONYMOUS_ENABLED"] == "false" and "GF_AUTH_ANONYMOUS_ORG_ROLE" not in env
+    assert re.fullmatch(r"\$\{GRAFANA_ADMIN_PASSWORD:\?.+\}", env["GF_SECURITY_ADMIN_PASSWORD"])
 
 
 def test_dockerfile_is_complete():
