@@ -41,6 +41,43 @@ SERVE_FLAGS: dict[str, str] = {
     "latency_budget": "latency_budget_s", "log_level": "log_level",
 }
 
+# The hostile-client limits (issue 11): flag, type, ServiceSettings field; the help text and the
+# default come from the field itself.
+LIMIT_FLAGS: tuple[tuple[str, type, str], ...] = (
+    ("--max-total-history-points", int, "max_total_history_points"),
+    ("--max-total-lane-points", int, "max_total_lane_points"),
+    ("--max-timestamp", float, "max_timestamp_s"),
+    ("--request-timeout", float, "request_timeout_s"),
+    ("--lane-crop-radius", float, "lane_crop_radius_m"),
+    ("--max-lane-length", float, "max_lane_length_m"),
+    ("--max-lane-segments", int, "max_lane_segments"),
+    ("--lane-cache-bytes", int, "lane_cache_bytes"),
+    ("--http-header-timeout", float, "http_header_timeout_s"),
+    ("--http-body-timeout", float, "http_body_timeout_s"),
+    ("--http-keepalive-timeout", float, "http_keepalive_timeout_s"),
+    ("--http-max-connections", int, "http_max_connections"),
+    ("--max-buffered-body-bytes", int, "max_buffered_body_bytes"),
+    ("--grpc-max-concurrent-streams", int, "grpc_max_concurrent_streams"),
+    ("--grpc-max-streams", int, "grpc_max_streams"),
+    ("--grpc-max-streams-per-peer", int, "grpc_max_streams_per_peer"),
+    ("--grpc-keepalive-time", float, "grpc_keepalive_time_s"),
+    ("--grpc-keepalive-timeout", float, "grpc_keepalive_timeout_s"),
+    ("--grpc-max-connection-idle", float, "grpc_max_connection_idle_s"),
+    ("--grpc-max-connection-age", float, "grpc_max_connection_age_s"),
+    ("--grpc-max-connection-age-grace", float, "grpc_max_connection_age_grace_s"),
+    ("--stream-idle-timeout", float, "stream_idle_timeout_s"),
+)
+SERVE_FLAGS.update({flag[2:].replace("-", "_"): field for flag, _, field in LIMIT_FLAGS})
+
+
+def add_limit_flags(sv: argparse.ArgumentParser) -> None:
+    """``LIMIT_FLAGS``, each with its setting's description and default as help."""
+    from service.settings import ServiceSettings
+
+    for flag, kind, field in LIMIT_FLAGS:
+        info = ServiceSettings.model_fields[field]
+        sv.add_argument(flag, type=kind, help=f"{info.description} (default {info.default}; SAML_{field.upper()})")
+
 
 def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv = sub.add_parser("serve", help="run the REST and gRPC prediction service",
@@ -58,7 +95,8 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--max-pending", type=int, help="queued + running predictions before 503 (default 64)")
     sv.add_argument("--retry-after", type=int, help="seconds a refused call is told to wait: REST Retry-After, "
                                                     "gRPC retry-after metadata (default 1)")
-    sv.add_argument("--max-body-bytes", type=int, help="request size limit (default 8 MiB)")
+    sv.add_argument("--max-body-bytes", type=int, help="request size limit (default: the largest request the other "
+                                                       "limits allow, 9.7 MiB with the defaults)")
     sv.add_argument("--max-agents", type=int, help="agents per request (default 256)")
     sv.add_argument("--max-lanes", type=int, help="lanes per request (default 512)")
     sv.add_argument("--max-lane-points", type=int, help="points per lane (default 1000)")
@@ -80,6 +118,7 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--warmup-iterations", type=int, help="warm-up passes before ready (default 3)")
     sv.add_argument("--latency-budget", type=float, help="seconds; slower requests count as budget misses")
     sv.add_argument("--log-level", choices=["critical", "error", "warning", "info", "debug"])
+    add_limit_flags(sv)
     sv.set_defaults(func=cmd_serve)
 
 

@@ -10,11 +10,16 @@ exception              REST        gRPC
 ``PayloadTooLarge``    413         RESOURCE_EXHAUSTED
 ``Overloaded``         503         RESOURCE_EXHAUSTED
 ``ModelUnavailable``   503         UNAVAILABLE
+``DeadlineExceeded``   503         DEADLINE_EXCEEDED
 ``PredictionFailed``   503         INTERNAL
 =====================  ==========  ==================
 
 All CPU work (parsing, validation, the network) runs in a bounded thread pool so the event loops
-stay responsive; at most ``max_pending`` calls queue or run at once, the rest are refused.
+stay responsive; at most ``max_pending`` calls queue or run at once, the rest are refused. Each
+call has a deadline (``request_timeout_s``, or a gRPC client's shorter one): past it the call is
+answered at once, and its work is dropped where it has not started (a queued call never runs, a
+running one stops at its next stage). A failure's exception class and text go to the log with an
+error id; the client gets the id only.
 The data plane only calls the ``Predictor`` (never the network), so backends and caches added
 behind it need no change here.
 """
@@ -22,11 +27,14 @@ behind it need no change here.
 from __future__ import annotations
 
 import asyncio
+import contextvars
 import logging
+import secrets
 import threading
-from concurrent.futures import ThreadPoolExecutor
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Callable, TypeVar
+from typing import Callable, Iterable, TypeVar
 
 import numpy as np
 from pydantic import ValidationError
@@ -34,6 +42,7 @@ from pydantic import ValidationError
 from model.config import Profile
 from model.export.predictor import OrtOptions, Predictor, TargetPrediction, Timing, eligible_targets, load_predictor
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
+from service.lanes import check_lane_budget, crop_lanes, crop_radius
 from service.observability import ServiceMetrics
 from service.schemas import (FieldError, InvalidRequest, LaneIn, ModelCardOut, ModelInfoOut, ModeOut,
                              PredictionOut, PredictRequest, PredictResponse, errors_from_validation)
@@ -66,6 +75,65 @@ class PredictionFailed(ServiceError):
     code = "internal"
 
 
+class DeadlineExceeded(ServiceError):
+    """The call did not finish within its deadline; its remaining work is dropped."""
+
+    code = "deadline_exceeded"
+
+
+def new_error_id() -> str:
+    """A short id that ties a client's error answer to the server's log line."""
+    return secrets.token_hex(4)
+
+
+def internal_error(what: str) -> PredictionFailed:
+    """A ``PredictionFailed`` for the client (no exception class or text), after logging the
+    exception being handled with its id (call it in an ``except`` block)."""
+    error_id = new_error_id()
+    log.exception("%s (error id %s)", what, error_id)
+    return PredictionFailed(f"{what} (error id {error_id}; see the server log)")
+
+
+# ---- deadlines ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Deadline:
+    """A point in ``time.monotonic()`` time after which a call's work is dropped."""
+
+    at: float
+    budget_s: float
+
+    @classmethod
+    def after(cls, seconds: float) -> "Deadline":
+        return cls(time.monotonic() + seconds, seconds)
+
+    def remaining(self) -> float:
+        return self.at - time.monotonic()
+
+    def check(self, stage: str) -> None:
+        """Raises ``DeadlineExceeded`` when the deadline has passed (called between stages)."""
+        if self.remaining() <= 0:
+            raise DeadlineExceeded(f"deadline of {self.budget_s:.3g} s exceeded {stage}; the call was dropped")
+
+
+_DEADLINE: contextvars.ContextVar[Deadline | None] = contextvars.ContextVar("saml_deadline", default=None)
+
+
+def check_deadline(stage: str) -> None:
+    """``Deadline.check`` of the call running in this worker thread (none outside the pool)."""
+    deadline = _DEADLINE.get()
+    if deadline is not None:
+        deadline.check(stage)
+
+
+def _run_with_deadline(deadline: Deadline, fn: Callable[..., T], args: tuple) -> T:
+    token = _DEADLINE.set(deadline)
+    try:
+        deadline.check("while queued")
+        return fn(*args)
+    finally:
+        _DEADLINE.reset(token)
+
+
 class ModelLoadError(RuntimeError):
     """A missing or corrupt model file."""
 
@@ -82,11 +150,31 @@ class Limits:
     max_coordinate: float = 1e7
     max_id_length: int = 128
     max_speed: float = 200.0
+    max_total_history_points: int = 32768
+    max_total_lane_points: int = 65536
+    max_timestamp_s: float = 1e9
+    lane_crop_radius_m: float = 200.0
+    max_lane_length_m: float = 100_000.0
+    max_lane_segments: int = 4096
 
     @classmethod
     def from_settings(cls, s: ServiceSettings) -> "Limits":
-        return cls(s.max_agents, s.max_lanes, s.max_lane_points, s.max_history_points, s.max_targets,
-                   s.max_coordinate, s.max_id_length, s.max_speed)
+        return cls(max_agents=s.max_agents, max_lanes=s.max_lanes, max_lane_points=s.max_lane_points,
+                   max_history_points=s.max_history_points, max_targets=s.max_targets,
+                   max_coordinate=s.max_coordinate, max_id_length=s.max_id_length, max_speed=s.max_speed,
+                   max_total_history_points=s.total_history_points(), max_total_lane_points=s.total_lane_points(),
+                   max_timestamp_s=s.max_timestamp_s, lane_crop_radius_m=s.lane_crop_radius_m,
+                   max_lane_length_m=s.max_lane_length_m, max_lane_segments=s.max_lane_segments)
+
+    def max_json_commas(self) -> int:
+        """Commas a valid compact-or-not JSON request within these limits can hold at most:
+        between keys (<= 10 per agent, 2 per lane, 6 at the root), array elements (6 arrays of
+        timestamps per agent, 2 numbers and a separator per lane point, targets) and inside id
+        strings (every id at ``max_id_length``, the scene id at 256). A body with more is refused
+        while it is read, before anything parses it."""
+        ids = (self.max_agents + self.max_lanes + self.max_targets) * self.max_id_length + 256
+        return (6 + 10 * self.max_agents + 6 * self.max_total_history_points + 2 * self.max_lanes
+                + 2 * self.max_total_lane_points + self.max_targets + ids)
 
 
 @dataclass
@@ -100,21 +188,79 @@ class PreparedRequest:
 
 
 # ---- validation that needs the limits or the profile ----------------------------------------
+@dataclass(frozen=True)
+class RequestShape:
+    """How much a request (or stream frame) carries, counted before it is validated, so an
+    oversize one costs a count, not a parse. The per-item lengths are callables: they are only
+    read when the counts are within the limits (147 000 agents are refused without a loop)."""
+
+    agents: int
+    lanes: int
+    targets: int = 0
+    history_points: Callable[[], Iterable[int]] | None = None  # timestamps per agent
+    lane_points: Callable[[], Iterable[int]] | None = None  # points per lane
+
+
+def shape_of_request(req: PredictRequest) -> RequestShape:
+    return RequestShape(len(req.agents), len(req.lanes), len(req.targets or ()),
+                        lambda: (len(a.t) for a in req.agents), lambda: (len(lane.points) for lane in req.lanes))
+
+
+def _check_lengths(lengths: Iterable[int], field: Callable[[int], str], what: str, per_item: int,
+                   total_limit: int, total_setting: str) -> list[FieldError]:
+    """Each length against ``per_item`` and their running total against ``total_limit`` (one
+    error, naming the item at which the total ran past it)."""
+    errors: list[FieldError] = []
+    total = 0
+    for i, n in enumerate(lengths):
+        if n > per_item:
+            errors.append(FieldError(field(i), f"{n} {what}; the limit is {per_item}"))
+        total += n
+        if total > total_limit:
+            errors.append(FieldError(field(i), f"{total} {what} up to this one; the limit is {total_limit} per "
+                                               f"request ({total_setting})"))
+            break
+    return errors
+
+
+def check_shape(shape: RequestShape, limits: Limits, max_agents: int | None = None,
+                agents_what: str = "agents") -> list[FieldError]:
+    """Counts against ``limits`` (``max_agents`` overrides the agent limit, e.g. per stream)."""
+    errors: list[FieldError] = []
+    agent_limit = limits.max_agents if max_agents is None else max_agents
+    if shape.agents > agent_limit:
+        errors.append(FieldError("agents", f"{shape.agents} {agents_what}; the limit is {agent_limit}"))
+    elif shape.history_points is not None:
+        errors += _check_lengths(shape.history_points(), lambda i: f"agents[{i}].t", "timestamps",
+                                 limits.max_history_points, limits.max_total_history_points,
+                                 "max_total_history_points")
+    if shape.lanes > limits.max_lanes:
+        errors.append(FieldError("lanes", f"{shape.lanes} lanes; the limit is {limits.max_lanes}"))
+    elif shape.lane_points is not None:
+        errors += _check_lengths(shape.lane_points(), lambda i: f"lanes[{i}].points", "points",
+                                 limits.max_lane_points, limits.max_total_lane_points, "max_total_lane_points")
+    if shape.targets > limits.max_targets:
+        errors.append(FieldError("targets", f"{shape.targets} targets; the limit is {limits.max_targets}"))
+    return errors
+
+
 def _first_out_of_range(values: list[float] | np.ndarray, limit: float) -> int | None:
     arr = np.abs(np.asarray(values, dtype=np.float64))
     bad = np.flatnonzero(arr > limit)
     return int(bad[0]) if bad.size else None
 
 
+def check_id_length(field: str, value: str, limits: Limits) -> list[FieldError]:
+    if len(value) > limits.max_id_length:
+        return [FieldError(field, f"id is {len(value)} characters; the limit is {limits.max_id_length}")]
+    return []
+
+
 def check_lanes(lanes: list[LaneIn], limits: Limits) -> list[FieldError]:
-    """Lane count, points per lane and coordinates against ``limits``."""
+    """Lane ids and coordinates against ``limits`` (the counts are ``check_shape``'s)."""
     errors: list[FieldError] = []
-    if len(lanes) > limits.max_lanes:
-        errors.append(FieldError("lanes", f"{len(lanes)} lanes; the limit is {limits.max_lanes}"))
     for i, lane in enumerate(lanes):
-        if len(lane.points) > limits.max_lane_points:
-            errors.append(FieldError(f"lanes[{i}].points", f"{len(lane.points)} points; the limit is "
-                                                           f"{limits.max_lane_points}"))
+        errors += check_id_length(f"lanes[{i}].id", lane.id, limits)
         flat = np.asarray(lane.points, dtype=np.float64).reshape(-1)
         j = _first_out_of_range(flat, limits.max_coordinate)
         if j is not None:
@@ -129,9 +275,7 @@ def check_agent_ids(ids: list[str], limits: Limits) -> list[FieldError]:
     errors: list[FieldError] = []
     first_index: dict[str, int] = {}
     for i, agent_id in enumerate(ids):
-        if len(agent_id) > limits.max_id_length:
-            errors.append(FieldError(f"agents[{i}].id", f"id is {len(agent_id)} characters; the limit is "
-                                                        f"{limits.max_id_length}"))
+        errors += check_id_length(f"agents[{i}].id", agent_id, limits)
         if agent_id in first_index:
             errors.append(FieldError(f"agents[{i}].id", f"duplicate agent id {agent_id!r} "
                                                         f"(also agents[{first_index[agent_id]}].id)"))
@@ -139,16 +283,24 @@ def check_agent_ids(ids: list[str], limits: Limits) -> list[FieldError]:
     return errors
 
 
+def check_timestamps(values: list[float], field: Callable[[int], str], limits: Limits) -> list[FieldError]:
+    """|t| within ``max_timestamp_s`` (float64 keeps 0.1 us steps there; at 1e16 s it has 2 s,
+    and every future time of a forecast would collapse onto a few values)."""
+    j = _first_out_of_range(values, limits.max_timestamp_s)
+    if j is None:
+        return []
+    return [FieldError(field(j), f"|t| = {abs(values[j]):.6g} s exceeds the timestamp limit "
+                                 f"{limits.max_timestamp_s:.6g} s (max_timestamp_s)")]
+
+
 def check_limits(req: PredictRequest, limits: Limits) -> list[FieldError]:
-    """Counts, sizes, coordinates and id uniqueness against ``limits``."""
-    errors: list[FieldError] = []
-    if len(req.agents) > limits.max_agents:
-        errors.append(FieldError("agents", f"{len(req.agents)} agents; the limit is {limits.max_agents}"))
+    """Counts, sizes, coordinates, speeds, timestamps and id uniqueness against ``limits``."""
+    errors = check_shape(shape_of_request(req), limits)
+    if errors:  # the loops below are bounded by the counts
+        return errors
     errors += check_agent_ids([a.id for a in req.agents], limits)
     for i, a in enumerate(req.agents):
-        if len(a.t) > limits.max_history_points:
-            errors.append(FieldError(f"agents[{i}].t", f"{len(a.t)} timestamps; the limit is "
-                                                       f"{limits.max_history_points}"))
+        errors += check_timestamps(a.t, lambda j, i=i: f"agents[{i}].t[{j}]", limits)
         for name in ("x", "y"):
             j = _first_out_of_range(getattr(a, name), limits.max_coordinate)
             if j is not None:
@@ -163,9 +315,28 @@ def check_limits(req: PredictRequest, limits: Limits) -> list[FieldError]:
                                          f"|{name}| = {abs(values[j]):.6g} m/s exceeds the speed limit "
                                          f"{limits.max_speed:.6g} m/s"))
     errors += check_lanes(req.lanes, limits)
-    if req.targets is not None and len(req.targets) > limits.max_targets:
-        errors.append(FieldError("targets", f"{len(req.targets)} targets; the limit is {limits.max_targets}"))
     return errors
+
+
+def cropped_lanes(lanes: list[Lane], centres: np.ndarray, limits: Limits, profile: Profile,
+                  field: str = "lanes") -> list[Lane]:
+    """``lanes`` cut to the box around ``centres`` (the targets' positions), within the lane budget.
+
+    Raises:
+        InvalidRequest: the lanes left after cropping exceed ``max_lane_length_m`` or
+            ``max_lane_segments`` (naming the lane where the total ran past it).
+    """
+    pieces = crop_lanes(lanes, centres, crop_radius(limits.lane_crop_radius_m, profile))
+    errors = check_lane_budget(pieces, profile, limits.max_lane_length_m, limits.max_lane_segments, field)
+    if errors:
+        raise InvalidRequest(errors)
+    return [p.lane for p in pieces]
+
+
+def target_positions(scene: Scene, targets: list[str]) -> np.ndarray:
+    """``[T, 2]`` last observed positions of ``targets`` (the origins of their frames)."""
+    by_id = {a.id: a for a in scene.agents}
+    return np.array([[by_id[t].x[-1], by_id[t].y[-1]] for t in targets], dtype=np.float64).reshape(-1, 2)
 
 
 def history_error(agent_t: list[float], t_now: float, profile: Profile, what: str) -> str | None:
@@ -238,6 +409,7 @@ def prepare(req: PredictRequest, limits: Limits, profile: Profile, max_modes: in
     scene = build_scene(req)
     targets = list(req.targets) if req.targets else eligible_targets(scene, profile)
     scene.target_ids = targets
+    scene.lanes = cropped_lanes(scene.lanes, target_positions(scene, targets), limits, profile)
     return PreparedRequest(scene, targets, req.num_modes, default_mc if req.mc is None else req.mc)
 
 
@@ -286,7 +458,7 @@ class DataPlane:
         self.warmed = False
         self.draining = False  # set on shutdown: not ready any more, in-flight calls still served
         self._executor = ThreadPoolExecutor(settings.workers, thread_name_prefix="saml-infer")
-        self._pending = 0
+        self._pending = 0  # calls submitted whose work has not ended (a timed-out running call counts)
         self._pending_lock = threading.Lock()
 
     # ---- lifecycle --------------------------------------------------------------------------
@@ -310,12 +482,16 @@ class DataPlane:
             self.load_error = str(e)
             raise
         except Exception as e:  # noqa: BLE001 - any failure to load is reported the same way
-            self.load_error = f"cannot load model {path}: {type(e).__name__}: {e}"
-            raise ModelLoadError(self.load_error) from e
+            # the log gets the exception; /readyz and refused calls only say where to look
+            self.load_error = f"cannot load model {path}: see the server log"
+            raise ModelLoadError(f"cannot load model {path}: {type(e).__name__}: {e}") from e
         self.set_predictor(predictor)
         return predictor
 
     def set_predictor(self, predictor: Predictor) -> None:
+        """Serve ``predictor``; its lane cache (if any) is bounded to ``lane_cache_bytes``."""
+        if predictor.lane_cache is not None:
+            predictor.lane_cache.max_bytes = self.settings.lane_cache_bytes
         self.predictor = predictor
         self.load_error = None
         info = self.model_info()
@@ -332,8 +508,8 @@ class DataPlane:
         try:
             self.predictor.warmup(self.settings.warmup_iterations)
         except Exception as e:  # noqa: BLE001 - a backend failing at start is a load error
-            self.load_error = f"model warm-up failed: {type(e).__name__}: {e}"
-            raise ModelLoadError(self.load_error) from e
+            self.load_error = "model warm-up failed: see the server log"
+            raise ModelLoadError(f"model warm-up failed: {type(e).__name__}: {e}") from e
         self.warmed = True
         self.metrics.model_ready.set(1)
 
@@ -382,23 +558,43 @@ class DataPlane:
                             future_seconds=p.profile.future_seconds, card=dict(p.info.get("card") or {}))
 
     # ---- execution --------------------------------------------------------------------------
-    async def submit(self, fn: Callable[..., T], *args: object) -> T:
-        """Run ``fn(*args)`` in the inference pool; refuse when ``max_pending`` calls are queued."""
+    def _admit(self) -> None:
         with self._pending_lock:
             if self._pending >= self.settings.max_pending:
                 raise Overloaded(f"server busy: {self._pending} calls queued or running "
                                  f"(limit {self.settings.max_pending}); retry later")
             self._pending += 1
-        try:
-            return await asyncio.get_running_loop().run_in_executor(self._executor, fn, *args)
-        finally:
-            with self._pending_lock:
-                self._pending -= 1
 
-    async def predict(self, parse: Callable[[], PredictRequest]) -> PredictResponse:
+    def _release(self, _: Future) -> None:
+        with self._pending_lock:
+            self._pending -= 1
+
+    async def submit(self, fn: Callable[..., T], *args: object, timeout_s: float | None = None,
+                     deadline: bool = True) -> T:
+        """Run ``fn(*args)`` in the inference pool within a deadline (``request_timeout_s``, or
+        ``timeout_s`` when shorter; ``deadline=False``: none, for the warm-up); refuse when
+        ``max_pending`` calls are queued or running.
+
+        Raises:
+            Overloaded: ``max_pending`` calls are already pending.
+            DeadlineExceeded: the deadline passed; the work is dropped (never started when it was
+                still queued; a running call stops at its next ``check_deadline``).
+        """
+        budget = self.settings.request_timeout_s if timeout_s is None else min(timeout_s, self.settings.request_timeout_s)
+        until = Deadline.after(budget if deadline else float("inf"))
+        self._admit()
+        future = self._executor.submit(_run_with_deadline, until, fn, args)
+        future.add_done_callback(self._release)  # when the work ends or is cancelled unstarted
+        try:
+            return await asyncio.wait_for(asyncio.wrap_future(future), max(until.remaining(), 0.0) if deadline else None)
+        except asyncio.TimeoutError:
+            raise DeadlineExceeded(f"no answer within the deadline of {budget:.3g} s; the call was dropped, "
+                                   f"retry later") from None
+
+    async def predict(self, parse: Callable[[], PredictRequest], timeout_s: float | None = None) -> PredictResponse:
         """Parse (in the pool), validate, forecast and build the v1 response."""
         self.require_predictor()
-        return await self.submit(self.predict_sync, parse)
+        return await self.submit(self.predict_sync, parse, timeout_s=timeout_s)
 
     def predict_sync(self, parse: Callable[[], PredictRequest]) -> PredictResponse:
         """``predict`` without the pool. Raises only ``InvalidRequest`` and ``ServiceError``."""
@@ -407,13 +603,14 @@ class DataPlane:
             req = parse()
         except ValidationError as e:
             raise InvalidRequest(errors_from_validation(e)) from None
+        check_deadline("after parsing")
         try:
             prepared = prepare(req, self.limits, predictor.profile, predictor.num_modes, self.settings.mc)
         except InvalidRequest:
             raise
-        except Exception as e:  # noqa: BLE001 - a bug here must answer, not kill the worker
-            log.exception("could not build the scene of request %r", req.scene_id)
-            raise PredictionFailed(f"could not build the scene: {type(e).__name__}: {e}") from e
+        except Exception:  # noqa: BLE001 - a bug here must answer, not kill the worker
+            raise internal_error(f"could not build the scene of request {req.scene_id!r}") from None
+        check_deadline("before the forecast")
         preds = self.run(prepared.scene, prepared.targets, prepared.num_modes, prepared.mc)
         return PredictResponse(model=self.model_info(), scene_id=req.scene_id, predictions=preds)
 
@@ -426,15 +623,15 @@ class DataPlane:
         try:
             timing = Timing()
             preds = predictor.predict(scene, targets, num_modes, mc, timing=timing)
-        except Exception as e:  # noqa: BLE001 - a predictor bug must not take the worker down
-            log.exception("predictor failed on scene %r (%d targets)", scene.scene_id, len(targets))
-            raise PredictionFailed(f"prediction failed: {type(e).__name__}: {e}") from e
+        except Exception:  # noqa: BLE001 - a predictor bug must not take the worker down
+            raise internal_error(f"prediction failed on scene {scene.scene_id!r} ({len(targets)} targets)") from None
         backend = self.model_info().backend
         self.metrics.observe_timing(backend, timing.preprocess, timing.inference, timing.postprocess)
         bad = [p.agent_id for p in preds if not _is_finite(p)]
         if bad:
-            log.error("non-finite model output for scene %r, targets %s", scene.scene_id, bad)
-            raise PredictionFailed(f"the model produced non-finite output for targets {bad}")
+            error_id = new_error_id()
+            log.error("non-finite model output for scene %r, targets %s (error id %s)", scene.scene_id, bad, error_id)
+            raise PredictionFailed(f"the model produced non-finite output for targets {bad} (error id {error_id})")
         for p in preds:
             self.metrics.observe_prediction(p.tail_index, p.tail_category)
         return [prediction_out(p) for p in preds]

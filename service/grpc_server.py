@@ -9,6 +9,18 @@ INTERNAL. A bad stream frame is answered with ``FrameResult.error`` and the stre
 a frame dropped because more than ``stream_max_backlog`` newer frames of its stream wait behind it
 (RESOURCE_EXHAUSTED, unprocessed: latency stays bounded when a stream sends faster than it is
 answered).
+
+Limits against hostile or broken clients: at most ``grpc_max_streams`` open streams on the server
+and ``grpc_max_streams_per_peer`` per client address (past them a new stream is refused
+RESOURCE_EXHAUSTED with ``retry-after``); ``grpc_max_concurrent_streams`` HTTP/2 streams per
+connection; a stream that sends no frame for ``stream_idle_timeout_s`` after its last answer is
+closed DEADLINE_EXCEEDED; at most ``STREAM_READ_AHEAD`` frames of a stream wait unread (then
+HTTP/2 flow control holds the client back); keepalive pings, an idle-connection limit, a
+handshake timeout and an optional connection age. Each call has the data plane's deadline (or
+the client's, when shorter): past it DEADLINE_EXCEEDED. Sizes are counted on the decoded message
+before it becomes the JSON model (``check_shape``). A client that goes away is logged once at
+INFO and counted in ``saml_client_disconnects_total`` (status CANCELLED), not as an error; no
+answer carries an exception's class or text.
 Bytes that do not decode as the message are bad input too (INVALID_ARGUMENT naming ``body``,
 not grpc's UNKNOWN). A refused call (overload, not ready) carries the trailing metadata
 ``retry-after`` (seconds, as REST's header).
@@ -37,10 +49,11 @@ from grpc_reflection.v1alpha import reflection
 
 from service._proto import forecaster_pb2 as pb
 from service._proto import forecaster_pb2_grpc as pb_grpc
-from service.dataplane import DataPlane, ModelUnavailable, Overloaded, ServiceError
+from service.dataplane import (DataPlane, DeadlineExceeded, ModelUnavailable, Overloaded, RequestShape, ServiceError,
+                               check_shape, new_error_id)
 from service.observability import Stopwatch
 from service.schemas import FieldError, FrameIn, InvalidRequest, PayloadTooLarge, PredictionOut, PredictRequest
-from service.streaming import FrameAnswer, FrameErrorOut, StreamState, process_frame
+from service.streaming import FrameAnswer, FrameErrorOut, StreamState, frame_shape, process_frame
 
 log = logging.getLogger("saml.service.grpc")
 
@@ -48,7 +61,10 @@ SERVICE_NAME = pb.DESCRIPTOR.services_by_name["MotionForecaster"].full_name
 TRANSPORT = "grpc"
 CODE_OF_SERVICE_ERROR = {"unavailable": grpc.StatusCode.UNAVAILABLE,
                          "overloaded": grpc.StatusCode.RESOURCE_EXHAUSTED,
-                         "internal": grpc.StatusCode.INTERNAL}
+                         "internal": grpc.StatusCode.INTERNAL,
+                         "deadline_exceeded": grpc.StatusCode.DEADLINE_EXCEEDED}
+RETRYABLE = (Overloaded, ModelUnavailable, DeadlineExceeded)
+STREAM_READ_AHEAD = 8  # frames of one stream read before earlier ones are answered (at least backlog + 2)
 
 
 # ---- wire bytes -> messages ----------------------------------------------------------------------
@@ -126,6 +142,65 @@ def frame_dict(frame: pb.Frame) -> dict[str, Any]:
         "num_modes": _optional(frame, "num_modes"),
         "mc": _optional(frame, "mc"),
     }
+
+
+def parse_request(req: pb.PredictRequest, limits) -> PredictRequest:
+    """The message as the v1 JSON model, its sizes counted first (147 000 agents are refused
+    before one of them is converted)."""
+    shape = RequestShape(len(req.agents), len(req.lanes), len(req.targets),
+                         lambda: (len(a.t) for a in req.agents), lambda: (len(lane.points) for lane in req.lanes))
+    errors = check_shape(shape, limits)
+    if errors:
+        raise InvalidRequest(errors)
+    return PredictRequest.model_validate(request_dict(req))
+
+
+def parse_frame(frame: pb.Frame, state: StreamState) -> FrameIn:
+    """A frame as the JSON model, its sizes counted first (``StreamState.check`` does the rest)."""
+    shape = frame_shape(len(frame.agents), len(frame.lanes), lambda: (len(lane.points) for lane in frame.lanes),
+                        len(frame.targets))
+    errors = check_shape(shape, state.limits, max_agents=state.max_agents, agents_what="agents in one frame")
+    if errors:
+        raise InvalidRequest(errors)
+    return FrameIn.model_validate(frame_dict(frame))
+
+
+def peer_address(peer: str) -> str:
+    """``ipv4:127.0.0.1:5123`` -> ``127.0.0.1``, ``ipv6:[::1]:5123`` -> ``[::1]`` (the client's
+    address without its port: one client's connections share it); others unchanged."""
+    kind, _, rest = peer.partition(":")
+    if kind in ("ipv4", "ipv6") and ":" in rest:
+        return rest.rsplit(":", 1)[0]
+    return peer
+
+
+class StreamSlots:
+    """Open ``StreamPredict`` streams, on the server and per client address (one event loop
+    uses it, so no lock)."""
+
+    def __init__(self, max_streams: int, max_per_peer: int) -> None:
+        self.max_streams, self.max_per_peer = max_streams, max_per_peer
+        self.open = 0
+        self.per_peer: dict[str, int] = {}
+
+    def acquire(self, peer: str) -> str | None:
+        """Take a slot for ``peer``: None, or the limit that refuses it (``server_limit`` /
+        ``peer_limit``)."""
+        if self.open >= self.max_streams:
+            return "server_limit"
+        if self.per_peer.get(peer, 0) >= self.max_per_peer:
+            return "peer_limit"
+        self.open += 1
+        self.per_peer[peer] = self.per_peer.get(peer, 0) + 1
+        return None
+
+    def release(self, peer: str) -> None:
+        self.open -= 1
+        left = self.per_peer[peer] - 1
+        if left:
+            self.per_peer[peer] = left
+        else:
+            del self.per_peer[peer]
 
 
 def prediction_message(p: PredictionOut) -> pb.TargetPrediction:
@@ -213,6 +288,8 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
     def __init__(self, dataplane: DataPlane) -> None:
         self.dataplane = dataplane
         self.metrics = dataplane.metrics
+        settings = dataplane.settings
+        self.slots = StreamSlots(settings.grpc_max_streams, settings.grpc_max_streams_per_peer)
 
     def _retry_metadata(self) -> tuple[tuple[str, str], ...]:
         return (("retry-after", str(self.dataplane.settings.retry_after_s)),)
@@ -225,18 +302,22 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
 
     def _finish(self, endpoint: str, code: grpc.StatusCode, clock: Stopwatch) -> None:
         self.metrics.observe_request(TRANSPORT, endpoint, code.name, clock.elapsed())
-        if code != grpc.StatusCode.OK:
+        if code == grpc.StatusCode.CANCELLED:
+            self.metrics.client_disconnects.labels(TRANSPORT).inc()
+        elif code != grpc.StatusCode.OK:
             self.metrics.errors.labels(TRANSPORT, code.name).inc()
 
     async def Predict(self, request: pb.PredictRequest | MalformedMessage,
                       context: grpc.aio.ServicerContext) -> pb.PredictResponse:
         clock = Stopwatch()
         code, message, errors, retry = grpc.StatusCode.OK, "", [], False
+        limits = self.dataplane.limits
         with self.metrics.track_in_flight(TRANSPORT):
             try:
                 if isinstance(request, MalformedMessage):
                     raise InvalidRequest([request.field_error()])
-                resp = await self.dataplane.predict(lambda: PredictRequest.model_validate(request_dict(request)))
+                resp = await self.dataplane.predict(lambda: parse_request(request, limits),
+                                                    timeout_s=context.time_remaining())
                 model = pb.ModelInfo(**resp.model.model_dump())
                 return pb.PredictResponse(model=model, scene_id=resp.scene_id or "",
                                           predictions=[prediction_message(p) for p in resp.predictions])
@@ -246,10 +327,15 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
                 code, message, errors = grpc.StatusCode.INVALID_ARGUMENT, str(e), e.errors
             except ServiceError as e:
                 code, message = CODE_OF_SERVICE_ERROR.get(e.code, grpc.StatusCode.INTERNAL), str(e)
-                retry = isinstance(e, (Overloaded, ModelUnavailable))
-            except Exception as e:  # noqa: BLE001 - never let a bug take the server down
-                log.exception("Predict failed")
-                code, message = grpc.StatusCode.INTERNAL, f"internal error: {type(e).__name__}"
+                retry = isinstance(e, RETRYABLE)
+            except asyncio.CancelledError:
+                code = grpc.StatusCode.CANCELLED
+                log.info("client %s went away during Predict", context.peer())
+                raise
+            except Exception:  # noqa: BLE001 - never let a bug take the server down
+                error_id = new_error_id()
+                log.exception("Predict failed (error id %s)", error_id)
+                code, message = grpc.StatusCode.INTERNAL, f"internal error (error id {error_id}; see the server log)"
             finally:
                 self._finish("Predict", code, clock)
         metadata = (_field_errors_metadata(errors) if errors else ()) + (self._retry_metadata() if retry else ())
@@ -258,66 +344,116 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
         await context.abort(code, clip(message, MAX_DETAILS_BYTES))
         raise AssertionError("unreachable")  # pragma: no cover - abort raises
 
+    async def _refuse_stream(self, context: grpc.aio.ServicerContext, code: grpc.StatusCode, reason: str,
+                             message: str) -> None:
+        self.metrics.streams_ended.labels(reason).inc()
+        if reason != "peer_limit":  # one client over its own quota is not a server failure
+            self.metrics.errors.labels(TRANSPORT, code.name).inc()
+        context.set_trailing_metadata(self._retry_metadata())
+        await context.abort(code, message)
+
     async def StreamPredict(self, request_iterator: AsyncIterator[pb.Frame],
                             context: grpc.aio.ServicerContext) -> AsyncIterator[pb.FrameResult]:
         try:
             profile = self.dataplane.profile
         except ServiceError as e:
-            self.metrics.errors.labels(TRANSPORT, grpc.StatusCode.UNAVAILABLE.name).inc()
-            context.set_trailing_metadata(self._retry_metadata())
-            await context.abort(grpc.StatusCode.UNAVAILABLE, str(e))
+            await self._refuse_stream(context, grpc.StatusCode.UNAVAILABLE, "unavailable", str(e))
             return
-        state = StreamState(profile, self.dataplane.settings)
+        peer = peer_address(context.peer())
+        refused = self.slots.acquire(peer)
+        if refused is not None:
+            limit = self.slots.max_streams if refused == "server_limit" else self.slots.max_per_peer
+            where = "on the server" if refused == "server_limit" else f"from {peer}"
+            await self._refuse_stream(context, grpc.StatusCode.RESOURCE_EXHAUSTED, refused,
+                                      f"too many open streams {where} (limit {limit}); retry later")
+            return
+        try:
+            async for result in self._stream(request_iterator, context, StreamState(profile, self.dataplane.settings)):
+                yield result
+        finally:
+            self.slots.release(peer)
+
+    async def _stream(self, request_iterator: AsyncIterator[pb.Frame], context: grpc.aio.ServicerContext,
+                      state: StreamState) -> AsyncIterator[pb.FrameResult]:
+        settings = self.dataplane.settings
         model = self._model_message()
-        max_backlog = self.dataplane.settings.stream_max_backlog
-        tracked = 0
+        max_backlog = settings.stream_max_backlog
+        tracked, frames, ended = 0, 0, "cancelled"  # cancelled: the handler was cancelled mid-stream
         # Frames are read as they arrive (the clock starts there), so a stream that sends faster
         # than it is answered has a visible backlog; past ``max_backlog`` the oldest are refused.
-        backlog: asyncio.Queue = asyncio.Queue()
+        backlog: asyncio.Queue = asyncio.Queue(max(STREAM_READ_AHEAD, (max_backlog or 0) + 2))
         reader = asyncio.create_task(_read_frames(request_iterator, backlog))
         self.metrics.active_streams.inc()
         try:
-            while (item := await backlog.get()) is not _END_OF_STREAM:
+            while True:
+                try:
+                    item = await asyncio.wait_for(backlog.get(), settings.stream_idle_timeout_s)
+                except asyncio.TimeoutError:
+                    ended = "idle"
+                    await context.abort(grpc.StatusCode.DEADLINE_EXCEEDED,
+                                        f"no frame for {settings.stream_idle_timeout_s:.3g} s: the stream is closed "
+                                        f"(stream_idle_timeout_s)")
+                if item is _END_OF_STREAM:  # the client closed its side or cancelled (alike to grpc.aio here)
+                    ended = "client_closed"
+                    return
                 frame, clock = item
                 with self.metrics.track_in_flight(TRANSPORT):
                     if max_backlog is not None and backlog.qsize() > max_backlog:
                         answer = _shed(state, frame, backlog.qsize(), max_backlog)
                     else:
-                        answer = await self._answer(state, frame)
+                        answer = await self._answer(state, frame, context.time_remaining())
                 self.metrics.stream_agents.inc(answer.tracked_agents - tracked)
                 tracked = answer.tracked_agents
                 self.metrics.frames.labels(answer.outcome).inc()
                 code = grpc.StatusCode[answer.error.code] if answer.error else grpc.StatusCode.OK
                 self._finish("StreamPredict", code, clock)
+                frames += 1
                 yield frame_result_message(answer, model)
         finally:
             reader.cancel()
             self.metrics.active_streams.dec()
             self.metrics.stream_agents.dec(tracked)
+            self._stream_ended(ended, context.peer(), frames, tracked)
 
-    async def _answer(self, state: StreamState, frame: pb.Frame | MalformedMessage) -> FrameAnswer:
+    def _stream_ended(self, reason: str, peer: str, frames: int, tracked: int) -> None:
+        """One INFO line and one count per stream end; a client gone mid-frame is a disconnect
+        (a stream cut by the shutdown is not)."""
+        if reason == "cancelled" and self.dataplane.draining:
+            reason = "shutdown"
+        self.metrics.streams_ended.labels(reason).inc()
+        if reason == "cancelled":
+            self.metrics.client_disconnects.labels(TRANSPORT).inc()
+        log.info("stream from %s ended (%s) after %d frames, %d agents tracked", peer, reason, frames, tracked)
+
+    async def _answer(self, state: StreamState, frame: pb.Frame | MalformedMessage,
+                      timeout_s: float | None) -> FrameAnswer:
         if isinstance(frame, MalformedMessage):  # its frame_id is unknown: answered as frame 0
             error = frame.field_error()
             return FrameAnswer(0, 0.0, tracked_agents=state.tracked_agents,
                                error=FrameErrorOut("INVALID_ARGUMENT", f"{error.field}: {error.message}", [error]))
         try:
-            return await self.dataplane.submit(process_frame, state, lambda: FrameIn.model_validate(frame_dict(frame)),
-                                               self.dataplane, frame.frame_id, frame.timestamp)
-        except Overloaded as e:
+            return await self.dataplane.submit(process_frame, state, lambda: parse_frame(frame, state),
+                                               self.dataplane, frame.frame_id, frame.timestamp, timeout_s=timeout_s)
+        except (Overloaded, DeadlineExceeded) as e:
             return FrameAnswer(frame.frame_id, frame.timestamp, tracked_agents=state.tracked_agents,
-                               error=FrameErrorOut("RESOURCE_EXHAUSTED", str(e)))
+                               error=FrameErrorOut(CODE_OF_SERVICE_ERROR[e.code].name, str(e)))
 
 
 _END_OF_STREAM = object()
 
 
 async def _read_frames(frames: AsyncIterator[pb.Frame | MalformedMessage], backlog: asyncio.Queue) -> None:
-    """Move each frame, with a clock started at its arrival, into ``backlog``; then the end mark."""
+    """Move each frame, with a clock started at its arrival, into ``backlog`` (waiting while it
+    is full: the client is held back by flow control); then the end mark. Cancelled with the
+    stream."""
     try:
         async for frame in frames:
-            backlog.put_nowait((frame, Stopwatch()))
-    finally:
-        backlog.put_nowait(_END_OF_STREAM)
+            await backlog.put((frame, Stopwatch()))
+    except asyncio.CancelledError:
+        raise
+    except Exception:  # noqa: BLE001 - a broken request stream ends the stream like its end
+        log.info("stream request iterator failed", exc_info=True)
+    await backlog.put(_END_OF_STREAM)
 
 
 def _shed(state: StreamState, frame: pb.Frame | MalformedMessage, waiting: int, limit: int) -> FrameAnswer:
@@ -329,17 +465,35 @@ def _shed(state: StreamState, frame: pb.Frame | MalformedMessage, waiting: int, 
 
 
 # ---- the server -----------------------------------------------------------------------------------
+def _ms(seconds: float) -> int:
+    return int(round(seconds * 1000))
+
+
+def server_options(settings) -> list[tuple[str, int]]:
+    """The grpc core channel arguments of the server (limits of the module docstring)."""
+    options = [
+        ("grpc.max_receive_message_length", settings.max_body_bytes),
+        ("grpc.max_send_message_length", 64 * 1024 * 1024),
+        ("grpc.so_reuseport", 0),  # a taken port must fail, not be shared
+        ("grpc.max_concurrent_streams", settings.grpc_max_concurrent_streams),
+        ("grpc.keepalive_time_ms", _ms(settings.grpc_keepalive_time_s)),
+        ("grpc.keepalive_timeout_ms", _ms(settings.grpc_keepalive_timeout_s)),
+        ("grpc.max_connection_idle_ms", _ms(settings.grpc_max_connection_idle_s)),
+        ("grpc.server_handshake_timeout_ms", _ms(settings.http_header_timeout_s)),
+    ]
+    if settings.grpc_max_connection_age_s is not None:
+        options += [("grpc.max_connection_age_ms", _ms(settings.grpc_max_connection_age_s)),
+                    ("grpc.max_connection_age_grace_ms", _ms(settings.grpc_max_connection_age_grace_s))]
+    return options
+
+
 class GrpcService:
     """The ``grpc.aio`` server with the forecaster, health and reflection services."""
 
     def __init__(self, dataplane: DataPlane) -> None:
         self.dataplane = dataplane
         settings = dataplane.settings
-        self.server = grpc.aio.server(options=[
-            ("grpc.max_receive_message_length", settings.max_body_bytes),
-            ("grpc.max_send_message_length", 64 * 1024 * 1024),
-            ("grpc.so_reuseport", 0),  # a taken port must fail, not be shared
-        ])
+        self.server = grpc.aio.server(options=server_options(settings))
         add_forecaster(MotionForecasterServicer(dataplane), self.server)
         self.health = health.aio.HealthServicer()
         health_pb2_grpc.add_HealthServicer_to_server(self.health, self.server)

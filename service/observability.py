@@ -46,7 +46,17 @@ class ServiceMetrics:
         active_streams: ``saml_active_streams``.
         stream_agents: ``saml_stream_tracked_agents`` (all streams together).
         frames: ``saml_stream_frames_total{outcome}`` (predicted, skipped, rejected).
-        errors: ``saml_errors_total{transport, code}``.
+        errors: ``saml_errors_total{transport, code}`` (not client hang-ups: those are
+            ``client_disconnects``).
+        client_disconnects: ``saml_client_disconnects_total{transport}``: calls whose client went
+            away before the answer (REST status 499, gRPC CANCELLED).
+        streams_ended: ``saml_streams_ended_total{reason}``: client_closed (the client closed its
+            side or cancelled: grpc.aio shows both as the end of the request stream), cancelled
+            (the client went away while a frame was being answered), idle (no frame for
+            ``stream_idle_timeout_s``), server_limit / peer_limit (refused at open), unavailable
+            (no model), shutdown (cut by a graceful shutdown's end).
+        connections_closed: ``saml_connections_closed_total{reason}``: HTTP connections the server
+            closed: connection_limit (refused at open), header_timeout, body_timeout.
         budget_misses: ``saml_latency_budget_miss_total{transport, endpoint}`` (forecasting
             endpoints slower than ``latency_budget_s``).
         tail_index: ``saml_tail_index`` histogram of predicted Tail Indices.
@@ -84,6 +94,14 @@ class ServiceMetrics:
                               ["outcome"], registry=r)
         self.errors = Counter("saml_errors", "Failed requests and frames, by status code.",
                               ["transport", "code"], registry=r)
+        self.client_disconnects = Counter("saml_client_disconnects",
+                                          "Calls whose client went away before the answer (REST 499, gRPC "
+                                          "CANCELLED); not errors.", ["transport"], registry=r)
+        self.streams_ended = Counter("saml_streams_ended", "StreamPredict streams by how they ended.",
+                                     ["reason"], registry=r)
+        self.connections_closed = Counter("saml_connections_closed",
+                                          "HTTP connections closed by the server's limits, by reason.",
+                                          ["reason"], registry=r)
         self.budget_misses = Counter("saml_latency_budget_miss",
                                      "Requests slower than the latency budget.",
                                      ["transport", "endpoint"], registry=r)
@@ -104,6 +122,7 @@ class ServiceMetrics:
                                  registry=r)
         for transport in TRANSPORTS:
             self.in_flight.labels(transport)
+            self.client_disconnects.labels(transport)
         for name, _ in self.tail_thresholds:
             self.tail_events.labels(name)
 

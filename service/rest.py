@@ -1,67 +1,168 @@
 """REST adapter (FastAPI): ``POST /predict``, ``GET /healthz``, ``/readyz``, ``/metrics``,
 ``/v1/model`` and the OpenAPI docs (``/docs``, ``/openapi.json``).
 
-The body of ``POST /predict`` is read here with a size limit (``Content-Length`` first, then the
-streamed bytes) and handed, unparsed, to the data plane, which parses it in the inference pool.
+The body of ``POST /predict`` is read here and handed, unparsed, to the data plane, which parses
+it in the inference pool. Before that, in this order: the media type must be ``application/json``
+(415; a browser can send ``text/plain``, form and multipart bodies cross-site without a
+preflight); the size must be within ``max_body_bytes`` (413, ``Content-Length`` first, then the
+streamed bytes); all bodies being held must fit ``max_buffered_body_bytes`` (503 + Retry-After);
+the body must arrive within ``http_body_timeout_s`` (408); and its agents, lanes and values are
+counted as it arrives (``JsonShapeCounter``): past the limits the rest is drained unkept and the
+answer is 422 naming the field, with nothing parsed. A client that goes away mid-body is logged
+once at INFO and counted as 499 (``saml_client_disconnects_total``), not as an error. Error
+answers never carry an exception's class or text (an unexpected one gets an error id that the log
+line carries too).
 """
 
 from __future__ import annotations
 
+import asyncio
 import logging
-from typing import Any
+from typing import Any, AsyncIterator
 
 from fastapi import FastAPI, Request
 from fastapi.openapi.utils import get_openapi
 from fastapi.responses import JSONResponse, Response
+from starlette.requests import ClientDisconnect
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 import model as _model_pkg
-from service.dataplane import DataPlane, ModelUnavailable, Overloaded, ServiceError
+from service.dataplane import (DataPlane, DeadlineExceeded, ModelUnavailable, Overloaded, ServiceError,
+                               new_error_id)
 from service.observability import CONTENT_TYPE_LATEST, Stopwatch
 from service.schemas import (HIGHWAY_REQUEST_EXAMPLE, RESPONSE_EXAMPLE, SPEC_REQUEST_EXAMPLE, ErrorOut,
-                             FieldError, InvalidRequest, ModelCardOut, PayloadTooLarge, PredictRequest,
-                             PredictResponse)
+                             FieldError, InvalidRequest, JsonShapeCounter, ModelCardOut, PayloadTooLarge,
+                             PredictRequest, PredictResponse, UnsupportedMediaType)
 
 log = logging.getLogger("saml.service.rest")
 
 ROUTES = ("/predict", "/healthz", "/readyz", "/metrics", "/v1/model", "/docs", "/openapi.json")
 PROBES = ("/healthz", "/readyz")  # a 503 from a probe is an answer, not an error
 TRANSPORT = "rest"
+CLIENT_CLOSED = 499  # nginx's status for a client that closed the connection before the answer
+RETRYABLE = (Overloaded, ModelUnavailable, DeadlineExceeded)
 
 
-def error_response(status: int, error: str, message: str, fields: list[FieldError] = ()) -> JSONResponse:
+class ClientDisconnected(Exception):
+    """The client went away before its request body was complete (answered 499, not an error)."""
+
+
+class BodyTimeout(Exception):
+    """The request body did not arrive within ``http_body_timeout_s`` (408)."""
+
+
+def error_response(status: int, error: str, message: str, fields: list[FieldError] = (),
+                   headers: dict[str, str] | None = None) -> JSONResponse:
     body = ErrorOut(error=error, message=message,
                     detail=[{"field": f.field, "message": f.message} for f in fields])
-    return JSONResponse(body.model_dump(), status_code=status)
+    return JSONResponse(body.model_dump(), status_code=status, headers=headers)
 
 
-async def read_body(request: Request, limit: int) -> bytes:
-    """The request body, refusing more than ``limit`` bytes before reading them all.
+def require_json(request: Request) -> None:
+    """Raises ``UnsupportedMediaType`` unless ``Content-Type`` is ``application/json``
+    (parameters such as ``charset=utf-8`` allowed)."""
+    declared = request.headers.get("content-type", "")
+    if declared.split(";", 1)[0].strip().lower() != "application/json":
+        got = f", got {declared!r}" if declared else ", got none"
+        raise UnsupportedMediaType([FieldError("content-type", f"must be application/json{got}")])
 
-    Raises:
-        PayloadTooLarge: ``Content-Length`` or the streamed size exceeds ``limit``.
-        InvalidRequest: a malformed ``Content-Length``.
-    """
-    declared = request.headers.get("content-length")
-    if declared is not None:
+
+# ---- the body ---------------------------------------------------------------------------------
+class BodyBudget:
+    """Bytes of request bodies all connections hold together (being read, or waiting to be
+    parsed); one event loop uses it, so no lock."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.held = 0
+
+    def take(self, n: int) -> None:
+        """Raises ``Overloaded`` when ``n`` more bytes would pass the limit."""
+        if self.held + n > self.limit:
+            raise Overloaded(f"server busy: {self.held} bytes of request bodies held, {n} more asked for "
+                             f"(limit {self.limit}); retry later")
+        self.held += n
+
+    def give_back(self, n: int) -> None:
+        self.held -= n
+
+
+class BodyReader:
+    """One request's body under the limits of the module docstring. Its bytes count against the
+    ``BodyBudget`` until ``release`` (call it once the body is not needed any more)."""
+
+    def __init__(self, request: Request, limit: int, timeout_s: float, budget: BodyBudget,
+                 counter: JsonShapeCounter) -> None:
+        self.request, self.limit, self.timeout_s = request, limit, timeout_s
+        self.budget, self.counter = budget, counter
+        self.held = self.received = 0
+        self.declared: int | None = None
+
+    def release(self) -> None:
+        self.budget.give_back(self.held)
+        self.held = 0
+
+    def _hold(self, n: int) -> None:
+        self.budget.take(n)
+        self.held += n
+
+    def _declared_length(self) -> int | None:
+        declared = self.request.headers.get("content-length")
+        if declared is None:
+            return None
         try:
             size = int(declared)
         except ValueError:
             raise InvalidRequest([FieldError("body", f"malformed Content-Length {declared!r}")]) from None
-        if size > limit:
-            raise PayloadTooLarge([FieldError("body", f"body of {size} bytes exceeds the limit of {limit} bytes")])
-    chunks, total = [], 0
-    async for chunk in request.stream():
-        total += len(chunk)
-        if total > limit:
-            raise PayloadTooLarge([FieldError("body", f"body exceeds the limit of {limit} bytes")])
-        chunks.append(chunk)
-    return b"".join(chunks)
+        if size > self.limit:
+            raise PayloadTooLarge([FieldError("body", f"body of {size} bytes exceeds the limit of {self.limit} bytes")])
+        return size
+
+    async def read(self) -> bytes:
+        """The whole body.
+
+        Raises:
+            PayloadTooLarge; InvalidRequest (a malformed length, or counts past the limits);
+            Overloaded (the body budget); BodyTimeout; ClientDisconnected.
+        """
+        self.declared = self._declared_length()
+        if self.declared:
+            self._hold(self.declared)
+        chunks: list[bytes] = []
+        try:
+            async with asyncio.timeout(self.timeout_s):
+                async for chunk in self._chunks():
+                    if not self.counter.errors and not self.counter.feed(chunk):
+                        chunks.append(chunk)
+                    elif self.held:  # past the limits: the rest is drained, nothing kept
+                        chunks.clear()
+                        self.release()
+        except TimeoutError:
+            raise BodyTimeout(f"the body did not arrive within {self.timeout_s:.3g} s "
+                              f"({self.received} bytes received)") from None
+        if self.counter.errors:
+            raise InvalidRequest(self.counter.errors)
+        return b"".join(chunks)
+
+    async def _chunks(self) -> AsyncIterator[bytes]:
+        try:
+            async for chunk in self.request.stream():
+                self.received += len(chunk)
+                if self.received > self.limit:
+                    raise PayloadTooLarge([FieldError("body", f"body exceeds the limit of {self.limit} bytes")])
+                if self.declared is None and not self.counter.errors:
+                    self._hold(len(chunk))
+                yield chunk
+        except ClientDisconnect:
+            declared = "?" if self.declared is None else self.declared
+            raise ClientDisconnected(f"{self.received} of {declared} body bytes received") from None
 
 
+# ---- metrics ------------------------------------------------------------------------------------
 class MetricsMiddleware:
     """Request latency, in-flight and error metrics for every HTTP request (pure ASGI, so the
-    measured time includes streaming the response)."""
+    measured time includes streaming the response). A 499 (the client went away) is counted in
+    ``saml_client_disconnects_total``, not as an error."""
 
     def __init__(self, app: ASGIApp, dataplane: DataPlane) -> None:
         self.app = app
@@ -85,10 +186,18 @@ class MetricsMiddleware:
             try:
                 await self.app(scope, receive, send_with_status)
             finally:
-                code = str(status["code"])
-                self.metrics.observe_request(TRANSPORT, endpoint, code, clock.elapsed())
-                if status["code"] >= 400 and endpoint not in PROBES:
-                    self.metrics.errors.labels(TRANSPORT, code).inc()
+                self._count(endpoint, status["code"], clock.elapsed())
+
+    def _count(self, endpoint: str, code: int, seconds: float) -> None:
+        self.metrics.observe_request(TRANSPORT, endpoint, str(code), seconds)
+        if code == CLIENT_CLOSED:
+            self.metrics.client_disconnects.labels(TRANSPORT).inc()
+        elif code >= 400 and endpoint not in PROBES:
+            self.metrics.errors.labels(TRANSPORT, str(code)).inc()
+
+
+def _client(request: Request) -> str:
+    return f"{request.client.host}:{request.client.port}" if request.client else "?"
 
 
 def _predict_openapi() -> dict[str, Any]:
@@ -105,13 +214,21 @@ def _predict_openapi() -> dict[str, Any]:
 def create_app(dataplane: DataPlane) -> FastAPI:
     """The REST app over ``dataplane`` (one app per data plane; metrics live in its registry)."""
     settings = dataplane.settings
+    limits = dataplane.limits
+    budget = BodyBudget(settings.max_buffered_body_bytes)
     app = FastAPI(
         title="SAML motion forecasting", version=_model_pkg.__version__,
         description="Multimodal trajectory forecasts with the SAML Tail Index (v1 JSON contract). "
-                    "Bad input gets 422 naming the field; an oversize body 413; a model that is not "
-                    "ready, an overloaded server or a failing model 503.")
+                    "Bad input gets 422 naming the field; a body that is not application/json 415; an "
+                    "oversize body 413; a body that does not arrive in time 408; a model that is not "
+                    "ready, an overloaded server, a call past its deadline or a failing model 503.")
     app.state.dataplane = dataplane
+    app.state.body_budget = budget
     app.add_middleware(MetricsMiddleware, dataplane=dataplane)
+
+    @app.exception_handler(UnsupportedMediaType)
+    async def _media_type(_: Request, e: UnsupportedMediaType) -> JSONResponse:
+        return error_response(415, "unsupported_media_type", str(e), e.errors)
 
     @app.exception_handler(PayloadTooLarge)
     async def _too_large(_: Request, e: PayloadTooLarge) -> JSONResponse:
@@ -121,29 +238,46 @@ def create_app(dataplane: DataPlane) -> FastAPI:
     async def _invalid(_: Request, e: InvalidRequest) -> JSONResponse:
         return error_response(422, "invalid_argument", str(e), e.errors)
 
+    @app.exception_handler(BodyTimeout)
+    async def _body_timeout(_: Request, e: BodyTimeout) -> JSONResponse:
+        dataplane.metrics.connections_closed.labels("body_timeout").inc()
+        return error_response(408, "request_timeout", str(e), [FieldError("body", str(e))], {"Connection": "close"})
+
+    @app.exception_handler(ClientDisconnected)
+    async def _client_gone(request: Request, e: ClientDisconnected) -> Response:
+        log.info("client %s went away during the body of %s %s (%s)", _client(request), request.method,
+                 request.url.path, e)
+        return Response(status_code=CLIENT_CLOSED)
+
     @app.exception_handler(ServiceError)
     async def _unavailable(_: Request, e: ServiceError) -> JSONResponse:
-        retry = isinstance(e, (Overloaded, ModelUnavailable))
-        headers = {"Retry-After": str(settings.retry_after_s)} if retry else None
-        resp = error_response(503, e.code, str(e))
-        if headers:
-            resp.headers.update(headers)
-        return resp
+        headers = {"Retry-After": str(settings.retry_after_s)} if isinstance(e, RETRYABLE) else None
+        return error_response(503, e.code, str(e), headers=headers)
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, e: Exception) -> JSONResponse:
-        log.exception("unexpected error on %s %s", request.method, request.url.path)
-        return error_response(503, "internal", f"internal error: {type(e).__name__}")
+        error_id = new_error_id()
+        log.exception("unexpected error on %s %s (error id %s)", request.method, request.url.path, error_id)
+        return error_response(503, "internal", f"internal error (error id {error_id}; see the server log)")
 
     @app.post("/predict", response_model=PredictResponse, openapi_extra=_predict_openapi(),
               summary="Forecast the targets of one scene",
               responses={200: {"content": {"application/json": {"example": RESPONSE_EXAMPLE}}},
+                         408: {"model": ErrorOut, "description": "the body did not arrive in time"},
                          413: {"model": ErrorOut, "description": "body over the size limit"},
+                         415: {"model": ErrorOut, "description": "Content-Type is not application/json"},
                          422: {"model": ErrorOut, "description": "invalid request; detail names each field"},
-                         503: {"model": ErrorOut, "description": "not ready, overloaded or model failure"}})
+                         503: {"model": ErrorOut, "description": "not ready, overloaded, past the deadline "
+                                                                 "or model failure"}})
     async def predict(request: Request) -> Response:
-        body = await read_body(request, settings.max_body_bytes)
-        resp = await dataplane.predict(lambda: PredictRequest.model_validate_json(body))
+        require_json(request)
+        counter = JsonShapeCounter(limits.max_agents, limits.max_lanes, limits.max_json_commas())
+        reader = BodyReader(request, settings.max_body_bytes, settings.http_body_timeout_s, budget, counter)
+        try:
+            body = await reader.read()
+            resp = await dataplane.predict(lambda: PredictRequest.model_validate_json(body))
+        finally:
+            reader.release()
         return Response(resp.model_dump_json(), media_type="application/json")
 
     @app.get("/healthz", summary="Liveness: the process serves HTTP")

@@ -12,6 +12,7 @@ ignored). Responses may gain fields; none is renamed.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
@@ -44,6 +45,59 @@ class InvalidRequest(ValueError):
 
 class PayloadTooLarge(InvalidRequest):
     """A body over the size limit (REST 413, gRPC RESOURCE_EXHAUSTED)."""
+
+
+class UnsupportedMediaType(InvalidRequest):
+    """A body that is not declared ``application/json`` (REST 415)."""
+
+
+# ---- counting a JSON body while it arrives ------------------------------------------------------
+class JsonShapeCounter:
+    """Counts, chunk by chunk as a ``POST /predict`` body arrives, what gives an oversize request
+    away before anything parses it (parsing 147 000 agents took seconds before they were refused):
+
+    - agents: ``"t":`` keys. A valid request has exactly one per agent and none elsewhere (its
+      objects reject unknown keys, and no other object has a ``t``); a key can only be matched
+      where a string ends, so a ``"t"`` inside an id does not count. (Duplicate keys in one
+      object, which JSON parsers accept, would count twice.)
+    - lanes: ``"points":`` keys, likewise.
+    - commas: every value but the first of an array or object follows one, so their count
+      bounds the values to parse (``Limits.max_json_commas`` is the most a valid request holds,
+      ids full of commas included).
+
+    ``feed`` returns the errors once a count is past its limit (and stops counting: the rest of
+    the body is only drained). The regex work is on the chunks as they come, a few microseconds
+    per 64 KiB chunk of a valid body.
+    """
+
+    _WS = rb"[ \t\r\n]{0,16}"
+    KEYS = {"agents": re.compile(rb'"t"' + _WS + rb":"), "lanes": re.compile(rb'"points"' + _WS + rb":")}
+    _TAIL = len(b'"points"') + 16  # a key split between two chunks is seen whole in tail + chunk
+
+    def __init__(self, max_agents: int, max_lanes: int, max_commas: int) -> None:
+        self.limits = {"agents": max_agents, "lanes": max_lanes}
+        self.max_commas = max_commas
+        self.counts = {"agents": 0, "lanes": 0}
+        self.commas = 0
+        self.errors: list[FieldError] = []
+        self._tail = b""
+
+    def feed(self, chunk: bytes) -> list[FieldError]:
+        if self.errors:
+            return self.errors
+        data = self._tail + chunk
+        for name, pattern in self.KEYS.items():
+            self.counts[name] += sum(1 for m in pattern.finditer(data) if m.end() > len(self._tail))
+            if self.counts[name] > self.limits[name]:
+                self.errors.append(FieldError(name, f"more than {self.limits[name]} {name} (counted while the body "
+                                                    f"was read); the limit is {self.limits[name]}"))
+        self.commas += chunk.count(b",")
+        if self.commas > self.max_commas:
+            self.errors.append(FieldError("body", f"more than {self.max_commas} JSON values (commas counted while "
+                                                  f"the body was read): more than a request within the limits can "
+                                                  f"hold"))
+        self._tail = data[-self._TAIL:]
+        return self.errors
 
 
 def field_path(loc: tuple[int | str, ...], root: str = "") -> str:

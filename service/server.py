@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Iterator
 import uvicorn
 
 from service.codegen import CodegenError, ensure_generated
+from service.connections import guarded_protocol
 from service.dataplane import DataPlane, ModelLoadError, configure_threads
 from service.observability import ServiceMetrics
 from service.rest import create_app
@@ -100,8 +101,11 @@ class ServiceRuntime:
         except Exception:
             sock.close()
             raise
+        protocol = guarded_protocol(s.http_max_connections, s.http_header_timeout_s, s.http_body_timeout_s,
+                                    s.retry_after_s, self.metrics)
         config = uvicorn.Config(self.app, log_config=None, log_level=s.log_level, access_log=False,
-                                timeout_graceful_shutdown=max(s.grace_period_s, 0.1), lifespan="off")
+                                timeout_graceful_shutdown=max(s.grace_period_s, 0.1), lifespan="off",
+                                http=protocol, timeout_keep_alive=s.http_keepalive_timeout_s)
         self._uvicorn = _EmbeddedUvicorn(config)
         self._uvicorn_task = asyncio.create_task(self._uvicorn.serve(sockets=[sock]))
         while not self._uvicorn.started:
@@ -119,7 +123,7 @@ class ServiceRuntime:
             log.error("not ready: %s", dp.not_ready_reason())
             return
         try:
-            await dp.submit(dp.warmup)
+            await dp.submit(dp.warmup, deadline=False)  # a slow first forward is no request's deadline
         except ModelLoadError as e:
             log.error("%s", e)
             if self.settings.on_model_error == "exit":

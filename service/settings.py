@@ -44,22 +44,67 @@ class ServiceSettings(BaseSettings):
                                                             "gRPC trailing metadata retry-after (seconds)")
 
     # --- request limits ----------------------------------------------------------------------
-    max_body_bytes: int = Field(8 * 1024 * 1024, ge=1024)
+    max_body_bytes: int | None = Field(None, ge=1024,
+                                       description="request size limit (REST body, gRPC message); default: the "
+                                                   "largest request the other limits allow "
+                                                   "(``largest_request_bytes``, 9.7 MiB with the defaults)")
     max_agents: int = Field(256, ge=1)
     max_lanes: int = Field(512, ge=0)
     max_lane_points: int = Field(1000, ge=2, description="points per lane")
     max_history_points: int = Field(400, ge=1, description="timestamps per agent")
+    max_total_history_points: int = Field(32768, ge=1, description="timestamps of all agents of a request together")
+    max_total_lane_points: int = Field(65536, ge=2, description="points of all lanes of a request together")
     max_targets: int = Field(64, ge=1)
     max_coordinate: float = Field(1e7, gt=0, description="|x|, |y| limit in metres")
     max_speed: float = Field(200.0, gt=0, description="|vx|, |vy| limit in m/s (absurd speeds overflow the "
                                                       "network's float32 inputs)")
-    max_id_length: int = Field(128, ge=1)
+    max_timestamp_s: float = Field(1e9, gt=0, description="|t| limit in seconds (at 1e16 s float64 steps are 2 s: "
+                                                          "every future time would collapse)")
+    max_id_length: int = Field(128, ge=1, description="characters of an agent or lane id")
+    request_timeout_s: float = Field(5.0, gt=0, description="deadline of one prediction (queue + work) once its "
+                                                            "request is read; past it REST 503 / gRPC "
+                                                            "DEADLINE_EXCEEDED and the work is dropped")
+
+    # --- lanes -------------------------------------------------------------------------------
+    lane_crop_radius_m: float = Field(200.0, gt=0, description="lanes are cut to the box this far around the "
+                                                               "targets before resampling (never less than the "
+                                                               "profile's radius plus one lane segment)")
+    max_lane_length_m: float = Field(100_000.0, gt=0, description="metres of lane left after cropping, all lanes "
+                                                                  "of a request or stream together")
+    max_lane_segments: int = Field(4096, ge=1, description="lane segments left after cropping and resampling")
+    lane_cache_bytes: int = Field(64 * 1024 * 1024, ge=0, description="memory of the per-map lane cache (LRU)")
+
+    # --- HTTP connections --------------------------------------------------------------------
+    http_header_timeout_s: float = Field(5.0, gt=0, description="a connection must finish a request's headers "
+                                                                "this long after opening or starting it")
+    http_body_timeout_s: float = Field(10.0, gt=0, description="a request body must arrive within this time (408)")
+    http_keepalive_timeout_s: float = Field(5.0, gt=0, description="an idle keep-alive connection is closed after it")
+    http_max_connections: int = Field(256, ge=1, description="open HTTP connections; past it a new one is answered "
+                                                             "503 and closed at once")
+    max_buffered_body_bytes: int = Field(64 * 1024 * 1024, ge=1024,
+                                         description="request bodies held in memory by all connections together; "
+                                                     "past it 503 + Retry-After")
+
+    # --- gRPC connections --------------------------------------------------------------------
+    grpc_max_concurrent_streams: int = Field(100, ge=1, description="HTTP/2 streams per connection (calls beyond it "
+                                                                    "wait in the client)")
+    grpc_max_streams: int = Field(256, ge=1, description="open StreamPredict streams on the server")
+    grpc_max_streams_per_peer: int = Field(64, ge=1, description="open StreamPredict streams per client address")
+    grpc_keepalive_time_s: float = Field(60.0, gt=0, description="the server pings an idle connection this often")
+    grpc_keepalive_timeout_s: float = Field(20.0, gt=0, description="and closes it when a ping is not answered in time")
+    grpc_max_connection_idle_s: float = Field(300.0, gt=0, description="a connection without calls is closed after it")
+    grpc_max_connection_age_s: float | None = Field(
+        None, gt=0, description="connections are closed after this age (None: never; set it behind a balancer: a "
+                                "closed stream loses its track history)")
+    grpc_max_connection_age_grace_s: float = Field(30.0, ge=0, description="calls get this long to end after the age")
 
     # --- streaming ---------------------------------------------------------------------------
     stream_max_agents: int = Field(128, ge=1, description="agents one stream may track")
     stream_evict_after_s: float = Field(1.0, gt=0, description="stream time an agent may go unseen")
     stream_history_slack_s: float = Field(1.0, ge=0, description="history kept beyond the profile's")
     stream_max_points_per_agent: int = Field(256, ge=2, description="ring-buffer length cap")
+    stream_idle_timeout_s: float = Field(10.0, gt=0, description="a stream with no frame this long after its last "
+                                                                 "answer is closed (DEADLINE_EXCEEDED)")
     stream_max_backlog: int | None = Field(
         None, ge=0, description="frames of one stream that may wait to be answered; past it the oldest is "
                                 "answered RESOURCE_EXHAUSTED unprocessed (None: all are answered in order, "
@@ -84,7 +129,41 @@ class ServiceSettings(BaseSettings):
     def _one_model(self) -> "ServiceSettings":
         if self.checkpoint is not None and self.model is not None:
             raise ValueError("give either checkpoint or model, not both")
+        if self.max_body_bytes is None:
+            self.max_body_bytes = self.largest_request_bytes()
         return self
+
+    # ------------------------------------------------------------------------------------------
+    def total_history_points(self) -> int:
+        """Timestamps one request may carry, all agents together."""
+        return min(self.max_total_history_points, self.max_agents * self.max_history_points)
+
+    def total_lane_points(self) -> int:
+        """Lane points one request may carry, all lanes together."""
+        return min(self.max_total_lane_points, self.max_lanes * self.max_lane_points)
+
+    def largest_request_bytes(self) -> int:
+        """Bytes of the largest JSON request within the limits, written as ``json.dumps`` writes
+        it: every number at its longest (24 characters, ``-1.2345678901234567e-100``), every id
+        and the scene id at full length in characters that JSON escapes as surrogate pairs
+        (12 bytes each), every optional field present. (Whitespace beyond ``json.dumps``' own is
+        not counted: JSON allows any amount.)"""
+        number = 24 + 2  # and ", "
+
+        def keys(*names: str) -> int:  # '"name": ' and ', '
+            return sum(len(n) + 6 for n in names)
+
+        def string(chars: int) -> int:
+            return 12 * chars + 2
+
+        agent = (2 + keys("id", "type", "t", "x", "y", "vx", "vy", "heading", "length", "width")
+                 + string(self.max_id_length) + len('"unknown"') + 2 * number + 6 * 2 + 2)
+        lane = 2 + keys("id", "points") + string(self.max_id_length) + 2 + 2
+        point = 2 + 2 * number + 2
+        root = 2 + keys("scene_id", "agents", "lanes", "targets", "num_modes", "mc") + string(256) + 3 * 2 + number + 5
+        return (root + self.max_agents * agent + 6 * number * self.total_history_points()
+                + self.max_lanes * lane + point * self.total_lane_points()
+                + self.max_targets * (string(self.max_id_length) + 2))
 
     # ------------------------------------------------------------------------------------------
     def model_path(self) -> Path | None:

@@ -9,7 +9,11 @@ recently seen agents absent from the frame go first. The Predictor resamples the
 profile's step, as it does for a unary request.
 
 A frame that fails validation leaves the state as it was and is answered with an error; the
-stream goes on.
+stream goes on. The stream's lanes (sent once, kept until a frame replaces them) are cropped
+around each frame's targets as a request's are (``service.lanes``); a frame bringing lanes that
+exceed the lane budget around the agents it would forecast is refused. Should targets later move
+to where the kept lanes exceed the budget, that frame is answered INVALID_ARGUMENT naming the
+lanes and the frame that sent them (its agent states are kept).
 """
 
 from __future__ import annotations
@@ -17,14 +21,16 @@ from __future__ import annotations
 import logging
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Callable, NamedTuple
+from typing import Callable, Iterable, NamedTuple
 
 import numpy as np
 from pydantic import ValidationError
 
 from model.config import Profile
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
-from service.dataplane import TIME_TOLERANCE_S, DataPlane, Limits, ServiceError, check_agent_ids, check_lanes
+from service.dataplane import (TIME_TOLERANCE_S, DataPlane, Limits, RequestShape, ServiceError, check_agent_ids,
+                               check_deadline, check_lanes, check_shape, check_timestamps, cropped_lanes,
+                               internal_error, target_positions)
 from service.schemas import (AgentStateIn, FieldError, FrameIn, InvalidRequest, PredictionOut,
                              errors_from_validation)
 from service.settings import ServiceSettings
@@ -125,7 +131,16 @@ class FrameAnswer:
 
 
 GRPC_CODE_OF_SERVICE_ERROR = {"unavailable": "UNAVAILABLE", "overloaded": "RESOURCE_EXHAUSTED",
-                              "internal": "INTERNAL"}
+                              "internal": "INTERNAL", "deadline_exceeded": "DEADLINE_EXCEEDED"}
+
+
+def frame_lanes(frame: FrameIn) -> list[Lane]:
+    return [Lane(lane.id, np.asarray(lane.points, dtype=np.float64)) for lane in frame.lanes]
+
+
+def frame_shape(agents: int, lanes: int, lane_points: Callable[[], Iterable[int]], targets: int) -> RequestShape:
+    """A frame's counts (``check_shape``): agents, lanes and (lazily) their points, targets."""
+    return RequestShape(agents, lanes, targets, lane_points=lane_points)
 
 
 class StreamState:
@@ -140,6 +155,7 @@ class StreamState:
         self.max_points = settings.stream_max_points_per_agent
         self.tracks: dict[str, TrackBuffer] = {}
         self.lanes: list[Lane] = []
+        self.lanes_frame_id: int | None = None  # the frame that sent ``lanes``
         self.last_timestamp: float | None = None
         self.last_frame_id: int | None = None
 
@@ -157,9 +173,12 @@ class StreamState:
         if self.last_timestamp is not None and frame.timestamp <= self.last_timestamp:
             errors.append(FieldError("timestamp", f"must increase along the stream: {frame.timestamp:.6g} "
                                                   f"<= {self.last_timestamp:.6g} of frame {self.last_frame_id}"))
-        if len(frame.agents) > self.max_agents:
-            errors.append(FieldError("agents", f"{len(frame.agents)} agents in one frame; the stream "
-                                               f"limit is {self.max_agents}"))
+        errors += check_timestamps([frame.timestamp], lambda _: "timestamp", self.limits)
+        shape = frame_shape(len(frame.agents), len(frame.lanes), lambda: (len(lane.points) for lane in frame.lanes),
+                            len(frame.targets))
+        errors += check_shape(shape, self.limits, max_agents=self.max_agents, agents_what="agents in one frame")
+        if errors:
+            return errors
         errors += check_agent_ids([a.id for a in frame.agents], self.limits)
         for i, a in enumerate(frame.agents):
             for name in ("x", "y"):
@@ -174,15 +193,27 @@ class StreamState:
                     errors.append(FieldError(f"agents[{i}].{name}", f"|{name}| = {abs(v):.6g} m/s exceeds "
                                                                     f"the speed limit {self.limits.max_speed:.6g} m/s"))
         errors += check_lanes(frame.lanes, self.limits)
-        if len(frame.targets) > self.limits.max_targets:
-            errors.append(FieldError("targets", f"{len(frame.targets)} targets; the limit is "
-                                                f"{self.limits.max_targets}"))
+        if not errors:
+            errors += self._lane_budget_errors(frame)
         if len(set(frame.targets)) != len(frame.targets):
             errors.append(FieldError("targets", "duplicate target ids"))
         if frame.num_modes is not None and not 1 <= frame.num_modes <= max_modes:
             errors.append(FieldError("num_modes", f"must be in 1..{max_modes} (the model's K), "
                                                   f"got {frame.num_modes}"))
         return errors
+
+    def _lane_budget_errors(self, frame: FrameIn) -> list[FieldError]:
+        """A frame's new lanes, cropped around the agents it would forecast, against the lane
+        budget (a map that cannot be served is refused with its frame, the state unchanged)."""
+        wanted = set(frame.targets)
+        centres = [(a.x, a.y) for a in frame.agents if (a.id in wanted if wanted else a.type == "vehicle")]
+        if not frame.lanes or not centres:
+            return []
+        try:
+            cropped_lanes(frame_lanes(frame), np.asarray(centres), self.limits, self.profile)
+        except InvalidRequest as e:
+            return e.errors
+        return []
 
     # ---- state update -----------------------------------------------------------------------
     def ingest(self, frame: FrameIn, max_modes: int) -> None:
@@ -195,7 +226,8 @@ class StreamState:
         if errors:
             raise InvalidRequest(errors)
         if frame.lanes:
-            self.lanes = [Lane(lane.id, np.asarray(lane.points, dtype=np.float64)) for lane in frame.lanes]
+            self.lanes = frame_lanes(frame)
+            self.lanes_frame_id = frame.frame_id
         for a in frame.agents:
             self._buffer_for(a).append(State(frame.timestamp, a.x, a.y, a.vx, a.vy, a.heading))
         self.last_timestamp = frame.timestamp
@@ -230,8 +262,12 @@ class StreamState:
 
     # ---- what to predict --------------------------------------------------------------------
     def scene(self, frame: FrameIn) -> tuple[Scene, list[str], list[SkippedTargetOut]]:
-        """The stream's scene at ``frame``'s time, the targets with enough history and the
-        targets skipped (with the reason)."""
+        """The stream's scene at ``frame``'s time (its lanes cropped around the targets), the
+        targets with enough history and the targets skipped (with the reason).
+
+        Raises:
+            InvalidRequest: the stream's lanes within reach of the targets exceed the lane budget.
+        """
         need = self.profile.history_seconds
         in_frame = {a.id for a in frame.agents}
         candidates = frame.targets or [a.id for a in frame.agents if a.type == "vehicle"]
@@ -252,8 +288,10 @@ class StreamState:
             else:
                 targets.append(tid)
         agents = [buf.track() for buf in self.tracks.values()]
-        scene = Scene(f"stream/frame-{frame.frame_id}", agents, list(self.lanes), targets,
-                      t_now=frame.timestamp, source="stream")
+        scene = Scene(f"stream/frame-{frame.frame_id}", agents, [], targets, t_now=frame.timestamp, source="stream")
+        if targets:
+            scene.lanes = cropped_lanes(self.lanes, target_positions(scene, targets), self.limits, self.profile,
+                                        field=f"lanes (of frame {self.lanes_frame_id})")
         return scene, targets, skipped
 
 
@@ -265,14 +303,16 @@ def process_frame(state: StreamState, parse: Callable[[], FrameIn], dataplane: D
     """
     try:
         frame = parse()
-    except ValidationError as e:
-        fields = errors_from_validation(e)
+    except (ValidationError, InvalidRequest) as e:
+        fields = errors_from_validation(e) if isinstance(e, ValidationError) else e.errors
         return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
                            error=FrameErrorOut("INVALID_ARGUMENT", _summary(fields), fields))
     try:
+        check_deadline("after parsing")
         predictor = dataplane.require_predictor()
         state.ingest(frame, predictor.num_modes)
         scene, targets, skipped = state.scene(frame)
+        check_deadline("before the forecast")
         mc = dataplane.settings.mc if frame.mc is None else frame.mc
         preds = dataplane.run(scene, targets, frame.num_modes, mc)
         for s in skipped:
@@ -284,10 +324,10 @@ def process_frame(state: StreamState, parse: Callable[[], FrameIn], dataplane: D
     except ServiceError as e:
         return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
                            error=FrameErrorOut(GRPC_CODE_OF_SERVICE_ERROR.get(e.code, "INTERNAL"), str(e)))
-    except Exception as e:  # noqa: BLE001 - a bug must answer the frame, not end the stream
-        log.exception("stream frame %d failed", frame_id)
+    except Exception:  # noqa: BLE001 - a bug must answer the frame, not end the stream
+        error = internal_error(f"stream frame {frame_id} failed")
         return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
-                           error=FrameErrorOut("INTERNAL", f"internal error: {type(e).__name__}: {e}"))
+                           error=FrameErrorOut("INTERNAL", str(error)))
 
 
 def _summary(errors: list[FieldError]) -> str:

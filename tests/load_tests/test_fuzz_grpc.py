@@ -75,13 +75,15 @@ def _track(agent_id: str, agent_type: str, t: list[float]) -> dict:
 
 
 def many_errors_request() -> dict:
-    """The fuzzer's find (``--hypothesis-seed=11``, 2000 cases): a bad type cloned into 41 agents
-    gives 43 field errors; their ~12 KB of trailers made a default client drop the answer at
-    random (RESOURCE_EXHAUSTED "received metadata size exceeds soft limit (11908 vs. 8192)")."""
+    """The fuzzer's find (``--hypothesis-seed=11``, 2000 cases): a bad type cloned into many agents
+    gives dozens of field errors, whose unbounded trailers (~12 KB with 41 clones) made a default
+    client drop the answer at random (RESOURCE_EXHAUSTED "received metadata size exceeds soft
+    limit (11908 vs. 8192)"). Trimmed to ``max_agents`` (36 clones, 37 errors)."""
     hist = [-3.0, -2.5, -2.0, -1.5, -1.0, -0.5, 0.0]
     agents = [_track("0", "010", hist), _track("\xa0", "vehicle", hist), _track("\x03\x9e\x07", "vehicle", [-1.0]),
               _track("\U00021792", "vehicle", [-1.0])]
-    agents += [_track(f"clone{k}", "010", hist) for k in range(TEST_LIMITS["max_agents"])]
+    # within max_agents: a request with too many agents is now refused on its count alone (issue 11)
+    agents += [_track(f"clone{k}", "010", hist) for k in range(TEST_LIMITS["max_agents"] - len(agents))]
     return {"agents": agents, "lanes": [{"id": f"lane{k}", "points": [[0.0, 0.0], [1.0, 0.0]]} for k in range(2)],
             "mc": False, "targets": ["0", "ghost-0"]}
 

@@ -127,8 +127,9 @@ def test_a_failing_network_is_prediction_failed(tiny_checkpoint, predictor):
     dp = plane(tiny_checkpoint, broken)
     req = highway_request()
     req["agents"][0] = agent("ego", 0.0, 0.0, 20.0, seconds=8.0)
-    with pytest.raises(PredictionFailed, match="prediction failed: RuntimeError"):
+    with pytest.raises(PredictionFailed, match=r"prediction failed .*error id [0-9a-f]{8}") as info:
         dp.predict_sync(parse(req))
+    assert "RuntimeError" not in str(info.value)  # the class and text go to the log only (issue 11)
     dp.close()
 
 

@@ -187,7 +187,8 @@ def test_a_failing_model_answers_503_and_internal_and_keeps_serving(tiny_checkpo
         for _ in range(2):
             r = svc.http.post("/predict", json=req)
             assert r.status_code == 503 and r.json()["error"] == "internal"
-            assert "prediction failed: RuntimeError" in r.json()["message"]
+            assert "prediction failed" in r.json()["message"] and "error id" in r.json()["message"]
+            assert "RuntimeError" not in r.text  # exception classes stay in the log (issue 11)
         with svc.channel() as channel:
             stub = pb_grpc.MotionForecasterStub(channel)
             with pytest.raises(grpc.RpcError) as info:
@@ -220,7 +221,8 @@ def test_a_backend_failing_at_warmup_exits_or_stays_not_ready(tiny_checkpoint):
             assert time.monotonic() < deadline
             time.sleep(0.05)
         ready = svc.http.get("/readyz")
-        assert ready.status_code == 503 and "RuntimeError" in ready.json()["reason"]
+        assert ready.status_code == 503 and "see the server log" in ready.json()["reason"]
+        assert "RuntimeError" not in ready.text
         assert svc.http.post("/predict", json=highway_request()).status_code == 503
         with svc.channel() as channel:
             status = health_pb2_grpc.HealthStub(channel).Check(

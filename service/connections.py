@@ -1,0 +1,129 @@
+"""HTTP connection limits: uvicorn's h11 protocol with a connection cap and two timers.
+
+uvicorn bounds idle keep-alive connections (``timeout_keep_alive``) but nothing else: a connection
+that never finishes its headers, or a client still sending a body the server has answered without
+reading, is held for ever. ``GuardedH11Protocol`` adds
+
+- a cap: past ``max_connections`` open connections a new one is answered 503 (``Retry-After``)
+  and closed at once, so the server never holds more;
+- a header timer: a connection must finish a request's headers within ``header_timeout_s`` of
+  opening, or of the first byte of that request (slow-loris clients, idle TCP connections);
+- a drain timer: when a response is complete while the client is still sending its body (an early
+  413, 415, 422 or 503), uvicorn discards the rest as it comes; the connection is closed if the
+  body has not ended ``drain_timeout_s`` later.
+
+The body of a request being read is the REST adapter's (``http_body_timeout_s``, 408). Closes are
+counted in ``saml_connections_closed_total{reason}``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Any, Callable
+
+import h11
+from uvicorn.protocols.http.h11_impl import H11Protocol
+
+from service.observability import ServiceMetrics
+
+
+def _raw_response(status: str, extra_headers: str = "") -> bytes:
+    return (f"HTTP/1.1 {status}\r\n{extra_headers}Connection: close\r\nContent-Length: 0\r\n\r\n").encode()
+
+
+class GuardedH11Protocol(H11Protocol):
+    """``H11Protocol`` with the limits of the module docstring (class attributes, set by
+    ``guarded_protocol``)."""
+
+    max_connections: int = 256
+    header_timeout_s: float = 5.0
+    drain_timeout_s: float = 10.0
+    retry_after_s: int = 1
+    metrics: ServiceMetrics | None = None
+
+    _header_timer: asyncio.TimerHandle | None = None
+    _drain_timer: asyncio.TimerHandle | None = None
+    _refused = False
+
+    # ---- asyncio.Protocol ---------------------------------------------------------------------
+    def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
+        if len(self.server_state.connections) >= self.max_connections:
+            self._refuse(transport)
+            return
+        super().connection_made(transport)
+        self._header_timer = self._later(self.header_timeout_s, self._header_timeout)
+
+    def data_received(self, data: bytes) -> None:
+        if self._refused:
+            return
+        super().data_received(data)
+        self._follow_request_state()
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        self._cancel_timers()
+        super().connection_lost(exc)
+
+    def on_response_complete(self) -> None:
+        super().on_response_complete()
+        if self.conn.their_state is h11.SEND_BODY and not self.transport.is_closing():
+            self._drain_timer = self._later(self.drain_timeout_s, self._drain_timeout)
+
+    # ---- the limits -----------------------------------------------------------------------------
+    def _refuse(self, transport: asyncio.Transport) -> None:
+        """Answer 503 and close without serving (the connection is never counted as open)."""
+        self._refused = True
+        self.transport = transport
+        transport.write(_raw_response("503 Service Unavailable", f"Retry-After: {self.retry_after_s}\r\n"))
+        transport.close()
+        self._count("connection_limit")
+
+    def _follow_request_state(self) -> None:
+        """Arm the header timer while a request's headers are incomplete, drop it once they are;
+        drop the drain timer once the body has ended."""
+        state = self.conn.their_state
+        if state is h11.IDLE:
+            if self._header_timer is None:
+                self._header_timer = self._later(self.header_timeout_s, self._header_timeout)
+        else:
+            self._cancel("_header_timer")
+        if state is not h11.SEND_BODY:
+            self._cancel("_drain_timer")
+
+    def _header_timeout(self) -> None:
+        self._header_timer = None
+        if self.conn.their_state is h11.IDLE and not self.transport.is_closing():
+            self.transport.write(_raw_response("408 Request Timeout"))
+            self.transport.close()
+            self._count("header_timeout")
+
+    def _drain_timeout(self) -> None:
+        self._drain_timer = None
+        if self.conn.their_state is h11.SEND_BODY and not self.transport.is_closing():
+            self.transport.close()
+            self._count("body_timeout")
+
+    # ---- helpers ------------------------------------------------------------------------------
+    def _later(self, delay: float, callback: Callable[[], None]) -> asyncio.TimerHandle:
+        return self.loop.call_later(delay, callback)
+
+    def _cancel(self, name: str) -> None:
+        timer = getattr(self, name)
+        if timer is not None:
+            timer.cancel()
+            setattr(self, name, None)
+
+    def _cancel_timers(self) -> None:
+        self._cancel("_header_timer")
+        self._cancel("_drain_timer")
+
+    def _count(self, reason: str) -> None:
+        if self.metrics is not None:
+            self.metrics.connections_closed.labels(reason).inc()
+
+
+def guarded_protocol(max_connections: int, header_timeout_s: float, drain_timeout_s: float,
+                     retry_after_s: int, metrics: ServiceMetrics | None) -> type[GuardedH11Protocol]:
+    """A ``GuardedH11Protocol`` class with these limits (uvicorn takes a protocol class)."""
+    attrs: dict[str, Any] = dict(max_connections=max_connections, header_timeout_s=header_timeout_s,
+                                 drain_timeout_s=drain_timeout_s, retry_after_s=retry_after_s, metrics=metrics)
+    return type("GuardedH11Protocol", (GuardedH11Protocol,), attrs)
