@@ -143,7 +143,7 @@ class SAMLConfig:
     # Regression of the best mode: "mse" (the paper's wording; the scales are not trained),
     # "laplace_nll" (locations and scales by the Laplace likelihood) or "mse_laplace" (locations
     # by squared error, scales by the Laplace likelihood at the detached locations).
-    reg_loss: str = "laplace_nll"
+    reg_loss: str = "mse_laplace"
     lambda_cls: float = 1.0
     # Mode-classification target: "hard" = one-hot on the best mode (the paper's WTA); "soft" =
     # softmax(-ADE_k / cls_temperature) over modes (detached), which also tells the classifier

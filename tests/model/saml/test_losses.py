@@ -89,6 +89,22 @@ def test_mse_variant_equals_hand_formula() -> None:
     assert terms.reg.item() == pytest.approx((sample0 + sample1) / 2, rel=1e-6)
 
 
+def test_mse_laplace_trains_locations_by_squared_error_and_scales_by_the_likelihood() -> None:
+    loc = _constant_modes([[1.0, 5.0], [0.0, -3.0]], tf=2).requires_grad_(True)
+    scale = torch.full((2, 2, 2, 2), 0.5, requires_grad=True)
+    fut = torch.tensor([[[0.0, 0.0], [2.0, 1.0]], [[0.0, 2.0], [0.0, 0.0]]])
+    cfg = SAMLConfig(reg_loss="mse_laplace")
+    terms = saml_loss(_output(loc, scale=scale), fut, torch.ones(2, 2), cfg)
+    mse = saml_loss(_output(loc, scale=scale), fut, torch.ones(2, 2), SAMLConfig(reg_loss="mse"))
+    nll = saml_loss(_output(loc, scale=scale), fut, torch.ones(2, 2), SAMLConfig(reg_loss="laplace_nll"))
+    assert terms.reg.item() == pytest.approx(mse.reg.item() + nll.reg.item(), rel=1e-6)
+    g_loc, g_scale = torch.autograd.grad(terms.reg, [loc, scale])
+    g_loc_mse, = torch.autograd.grad(mse.reg, [loc])
+    g_scale_nll, = torch.autograd.grad(nll.reg, [scale])
+    torch.testing.assert_close(g_loc, g_loc_mse)  # the likelihood does not pull the locations
+    torch.testing.assert_close(g_scale, g_scale_nll)
+
+
 def test_cls_term_is_negative_log_prob_of_best_mode() -> None:
     loc = _constant_modes([[3.0, 0.0, 2.0], [0.0, 1.0, 2.0]], tf=3)
     logits = torch.tensor([[0.2, -1.0, 2.0], [1.0, 0.0, 0.5]])
@@ -141,14 +157,15 @@ def test_future_mask_is_respected() -> None:
     fut = torch.zeros(1, 3, 2)
     fut[0, :2, 0] = torch.tensor([0.2, 0.2])
     mask = torch.tensor([[True, True, False]])
-    terms = saml_loss(_output(loc), fut, mask, SAMLConfig())
+    cfg = SAMLConfig(reg_loss="laplace_nll")
+    terms = saml_loss(_output(loc), fut, mask, cfg)
     assert terms.best_mode.tolist() == [0]
     assert terms.ade.item() == pytest.approx(0.2, rel=1e-6)
     expected_nll = (math.log(2.0) + 0.2) + math.log(2.0)  # per step, x and y, b = 1
     assert terms.reg.item() == pytest.approx(expected_nll, rel=1e-6)
     fut_nan = fut.clone()
     fut_nan[0, 2] = float("nan")
-    again = saml_loss(_output(loc), fut_nan, mask.float(), SAMLConfig())
+    again = saml_loss(_output(loc), fut_nan, mask.float(), cfg)
     assert again.total.item() == pytest.approx(terms.total.item(), rel=1e-7)
 
 
