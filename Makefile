@@ -9,7 +9,7 @@ MODEL  ?= models/highway/model.pt
 HTTP_PORT ?= 8000
 GRPC_PORT ?= 50051
 
-.PHONY: setup run serve test clean checkpoint-highway checkpoint-urban experiment-ngsim
+.PHONY: setup run serve test clean checkpoint-highway checkpoint-urban checkpoint-highway-ngsim experiment-ngsim
 
 setup: $(STAMP)
 
@@ -39,21 +39,45 @@ serve: setup
 	@echo "Stop with Ctrl-C (graceful drain)."
 	$(BIN)/saml serve --model data/export/highway.onnx --http-port $(HTTP_PORT) --grpc-port $(GRPC_PORT)
 
-# The shipped checkpoints, reproducible with one command each (<= 30 min on 2 CPU cores; the
-# training stops at a wall-clock budget, the card records the steps it reached).
+# The shipped checkpoints, reproducible with one command each (each well under 2 h on 2 CPU
+# cores; the step budget fixes the schedule, --max-minutes is only a safety stop). Continue an
+# interrupted run with `make checkpoint-highway RESUME=--resume`. The cards score the real data
+# in ../shared/data too when it is there.
+RESUME ?=
+NGSIM_DIR ?= ../shared/data/ngsim-us101-commonroad
+LANKERSHIM_DIR ?= ../shared/data/ngsim-lankershim-commonroad
+REAL_HIGHWAY = $(if $(wildcard $(NGSIM_DIR)),--real commonroad:$(NGSIM_DIR)@test)
 checkpoint-highway: setup
-	$(BIN)/saml simulate --profile highway --scenes 20000 --seed 0 --out data/sim-highway-20k --quiet
-	OMP_NUM_THREADS=1 $(BIN)/saml train --data sim:data/sim-highway-20k --profile highway --epochs 6 --max-minutes 25 --seed 0 --out runs/highway
+	$(BIN)/saml simulate --profile highway --scenes 60000 --seed 0 --out data/sim-highway-60k --quiet
+	OMP_NUM_THREADS=1 $(BIN)/saml train --data sim:data/sim-highway-60k --profile highway --epochs 1000 \
+	  --max-steps 1500 --max-minutes 110 --eval-every-samples 64000 --seed 0 --out runs/highway --quiet $(RESUME)
 	mkdir -p models/highway && cp runs/highway/best.pt models/highway/model.pt
-	$(BIN)/python -m model.training.card --checkpoint models/highway/model.pt --data sim:data/sim-highway-20k \
-	  --summary runs/highway/train_summary.json --datacard data/sim-highway-20k/datacard.json --command "make checkpoint-highway"
+	$(BIN)/python -m model.training.card --checkpoint models/highway/model.pt --data sim:data/sim-highway-60k \
+	  --summary runs/highway/train_summary.json --datacard data/sim-highway-60k/datacard.json \
+	  --command "make checkpoint-highway" $(REAL_HIGHWAY)
 
 checkpoint-urban: setup
-	$(BIN)/saml simulate --profile urban --scenes 8000 --seed 0 --out data/sim-urban-8k --workers 1 --quiet
-	OMP_NUM_THREADS=1 $(BIN)/saml train --data sim:data/sim-urban-8k --profile urban --epochs 10 --max-minutes 25 --seed 0 --out runs/urban
+	$(BIN)/saml simulate --profile urban --scenes 16000 --seed 0 --out data/sim-urban-16k --workers 1 --quiet
+	OMP_NUM_THREADS=1 $(BIN)/saml train --data sim:data/sim-urban-16k --profile urban --epochs 1000 \
+	  --max-steps 15000 --max-minutes 110 --eval-every-samples 64000 --seed 0 --out runs/urban --quiet $(RESUME)
 	mkdir -p models/urban && cp runs/urban/best.pt models/urban/model.pt
-	$(BIN)/python -m model.training.card --checkpoint models/urban/model.pt --data sim:data/sim-urban-8k \
-	  --summary runs/urban/train_summary.json --datacard data/sim-urban-8k/datacard.json --command "make checkpoint-urban"
+	$(BIN)/python -m model.training.card --checkpoint models/urban/model.pt --data sim:data/sim-urban-16k \
+	  --summary runs/urban/train_summary.json --datacard data/sim-urban-16k/datacard.json \
+	  --command "make checkpoint-urban" $(if $(wildcard $(LANKERSHIM_DIR)),--real commonroad:$(LANKERSHIM_DIR)@all)
+
+# The highway checkpoint fine-tuned on every group of the real NGSIM US-101 data (for planners on
+# real US highways). Its card also reports the same recipe trained on groups 1-14 only, scored
+# on the unseen groups 15-20.
+NGSIM_ALL  = commonroad:$(NGSIM_DIR)?train=1-20&val=13,14&test=15-20
+NGSIM_1_14 = commonroad:$(NGSIM_DIR)?train=1-14&val=13,14&test=15-20
+NGSIM_TUNE = --profile highway --init-from models/highway/model.pt --epochs 15 --batch-size 32 --seed 0 --quiet
+checkpoint-highway-ngsim: setup
+	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_1_14)' $(NGSIM_TUNE) --out runs/highway-ngsim-1-14 $(RESUME)
+	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_ALL)' $(NGSIM_TUNE) --out runs/highway-ngsim $(RESUME)
+	mkdir -p models/highway-ngsim && cp runs/highway-ngsim/best.pt models/highway-ngsim/model.pt
+	$(BIN)/python -m model.training.card --checkpoint models/highway-ngsim/model.pt --data '$(NGSIM_ALL)' \
+	  --summary runs/highway-ngsim/train_summary.json --command "make checkpoint-highway-ngsim" \
+	  --heldout 'runs/highway-ngsim-1-14/best.pt=$(NGSIM_1_14)'
 
 # pytest exits 5 when it collects no test (e.g. a -k filter matching nothing): say so, exit 0.
 test: setup

@@ -43,16 +43,22 @@ def compare_with_cv(ckpt: str | Path, data: str, split: str | None, profile: str
 
 
 def build_card(ckpt: str | Path, data: str, summary: dict[str, Any] | None, datacard: dict[str, Any] | None,
-               command: str, real: list[str] = ()) -> dict[str, Any]:
+               command: str, real: list[str] = (), heldout: list[str] = ()) -> dict[str, Any]:
     """The card of ``ckpt``: its test split of ``data`` beside CV, and every ``real``
-    ``SOURCE:PATH[@SPLIT]`` (default split ``test``) the same way."""
+    ``SOURCE:PATH[@SPLIT]`` (default split ``test``, ``all`` for every window) the same way.
+    ``heldout`` entries ``CKPT=SOURCE:PATH`` score another checkpoint of the same recipe on its
+    data's test split (e.g. trained without the groups that split holds)."""
     raw = read_checkpoint(ckpt)
     profile = raw["config"]["profile"]
     test = compare_with_cv(ckpt, data, "test", profile)
     real_data = {}
     for spec in real:
         source, _, split = spec.partition("@")
-        real_data[spec] = compare_with_cv(ckpt, source, split or "test", profile)
+        split = None if split == "all" else (split or "test")
+        real_data[spec] = compare_with_cv(ckpt, source, split, profile)
+    for spec in heldout:
+        other, _, source = spec.partition("=")
+        real_data[f"{source} (recipe held out: {other})"] = compare_with_cv(other, source, "test", profile)
     return {
         "name": "saml", "profile": raw["config"]["profile"], "ablation": raw["config"]["ablation"],
         "code_version": raw["code_version"], "weights_sha256": raw["manifest"]["weights_sha256"],
@@ -108,11 +114,11 @@ def _comparison_table(split: str, block: dict[str, Any]) -> list[str]:
 
 
 def write_card(ckpt: str | Path, data: str, summary_json: str | None, datacard_json: str | None,
-               command: str, real: list[str] = ()) -> dict[str, Any]:
+               command: str, real: list[str] = (), heldout: list[str] = ()) -> dict[str, Any]:
     ckpt = Path(ckpt)
     summary = json.loads(Path(summary_json).read_text()) if summary_json else None
     datacard = json.loads(Path(datacard_json).read_text()) if datacard_json else None
-    card = build_card(ckpt, data, summary, datacard, command, real)
+    card = build_card(ckpt, data, summary, datacard, command, real, heldout)
     (ckpt.parent / "card.json").write_text(json.dumps(card, indent=2) + "\n")
     (ckpt.parent / "card.md").write_text(format_card(card))
     raw = torch.load(ckpt, map_location="cpu", weights_only=False)
@@ -130,9 +136,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--datacard", help="datacard.json of simulated data")
     ap.add_argument("--command", default="", help="the command that reproduces the checkpoint")
     ap.add_argument("--real", action="append", default=[],
-                    help="SOURCE:PATH[@SPLIT] of real data to score beside CV too (repeatable; split test)")
+                    help="SOURCE:PATH[@SPLIT] of real data to score beside CV too (repeatable; "
+                         "split test by default, @all for every window)")
+    ap.add_argument("--heldout", action="append", default=[],
+                    help="CKPT=SOURCE:PATH: the same recipe's checkpoint scored on that data's test split")
     a = ap.parse_args(argv)
-    print(format_card(write_card(a.checkpoint, a.data, a.summary, a.datacard, a.command, a.real)))
+    print(format_card(write_card(a.checkpoint, a.data, a.summary, a.datacard, a.command, a.real,
+                                 a.heldout)))
     return 0
 
 
