@@ -277,24 +277,34 @@ class InteractionAwareEncoder(nn.Module):
         x = self.temporal_norm(x)
         return last_valid(x, mask)
 
-    def _encode_neighbours(self, emb: Tensor, mask: Tensor) -> Tensor:
-        """``[B, N, T, D]``, ``[B, N, T]`` -> ``F_n [B, N, D]``."""
-        # flatten / reshape_as export to fewer shape nodes than reshapes to computed sizes
-        flat_emb, flat_mask = emb.flatten(0, 1), mask.flatten(0, 1)
-        rows = packing_rows(flat_mask, self.skip_padded_rows)
-        if rows is not None:  # only the neighbour slots that exist (same values, less work)
-            flat_emb, flat_mask = flat_emb[rows], flat_mask[rows]
-        _, last = self.neighbour_gru(flat_emb, flat_mask)
-        return scatter_rows(last, rows, emb.shape[0] * emb.shape[1]).reshape_as(emb[:, :, 0])
+    def _encode_agents(self, hist: Tensor, hist_mask: Tensor, agent_type: Tensor,
+                       agent_size: Tensor) -> tuple[Tensor, Tensor]:
+        """-> (``F_t [B, D]``, ``F_n [B, N, D]``) for the target and its ``N = A - 1`` neighbour
+        slots. In eager mode only the neighbour slots with an observed step are embedded and run
+        through the GRU (the same values: an empty slot's ``F_n`` is zero either way)."""
+        nb_mask = hist_mask[:, 1:].flatten(0, 1)  # [B*N, T]
+        rows = packing_rows(nb_mask, self.skip_padded_rows)
+        if rows is None:
+            emb = self.agent_embedding(hist, hist_mask, agent_type, agent_size)
+            f_t = self._encode_target(emb[:, 0], hist_mask[:, 0])
+            # flatten / reshape_as export to fewer shape nodes than reshapes to computed sizes
+            _, last = self.neighbour_gru(emb[:, 1:].flatten(0, 1), nb_mask)
+            return f_t, last.reshape_as(emb[:, 1:, 0])
+        target = self.agent_embedding(hist[:, :1], hist_mask[:, :1], agent_type[:, :1],
+                                      agent_size[:, :1])
+        f_t = self._encode_target(target[:, 0], hist_mask[:, 0])
+        packed = [x[:, 1:].flatten(0, 1)[rows][None] for x in (hist, hist_mask, agent_type, agent_size)]
+        _, last = self.neighbour_gru(self.agent_embedding(*packed)[0], nb_mask[rows])
+        num_slots = hist.shape[1] - 1
+        f_n = scatter_rows(last, rows, nb_mask.shape[0]).reshape(hist.shape[0], num_slots, -1)
+        return f_t, f_n
 
     def forward(self, hist: Tensor, hist_mask: Tensor, agent_type: Tensor, agent_size: Tensor,
                 lane_feat: Tensor, lane_valid: Tensor) -> tuple[Tensor, Tensor]:
         """hist ``[B, A, T, 6]``, hist_mask ``[B, A, T]``, agent_type ``[B, A]``, agent_size
         ``[B, A, 2]``, lane_feat ``[B, L, D]`` and lane_valid ``[B, L]`` from ``encode_lanes``
         -> (``F_m [B, K, D]``, ``F'_t [B, D]``)."""
-        emb = self.agent_embedding(hist, hist_mask, agent_type, agent_size)
-        f_t = self._encode_target(emb[:, 0], hist_mask[:, 0])
-        f_n = self._encode_neighbours(emb[:, 1:], hist_mask[:, 1:])
+        f_t, f_n = self._encode_agents(hist, hist_mask, agent_type, agent_size)
         g_a = torch.cat([f_t[:, None], f_n], dim=1)  # [B, A, D]
 
         agent_valid = any_valid(hist_mask, dim=-1)  # [B, A]

@@ -11,8 +11,9 @@ Printed and written as JSON::
     {"samples_per_s", "step_ms_p50", "batch_size", "threads", "steps",
      "stages": {"data_ms", "forward_ms", "loss_ms", "backward_ms", "optimizer_ms"}, ...}
 
-``samples_per_s`` is ``batch_size * steps`` over the wall time of the timed steps (data
-included); the stage figures are medians over the timed steps. ``--without LEVER`` turns one
+``samples_per_s`` is ``processes * batch_size * steps`` over the wall time of the timed steps
+(data included; under ``torchrun`` every process runs a batch of its own per step, as in
+``saml train``); the stage figures are rank 0's medians over the timed steps. ``--without LEVER`` turns one
 of the training-speed levers off (``LEVERS``; each changes the work, not the numbers), so
 each one's share can be measured with the same command.
 """
@@ -73,10 +74,11 @@ def run_bench_train(data: list[str], profile: str, batch_size: int | None = None
             step_s.append(time.perf_counter() - t0)
     wall = time.perf_counter() - t_start
     result = {
-        "samples_per_s": round(run.batch_size * steps / wall, 2),
+        "samples_per_s": round(run.world * run.batch_size * steps / wall, 2),
         "step_ms_p50": round(float(np.median(step_s)) * 1e3, 1),
         "batch_size": run.batch_size,
         "threads": torch.get_num_threads(),
+        "processes": run.world,
         "steps": steps,
         "levers_off": sorted(without),
         "workers": workers,
@@ -86,6 +88,8 @@ def run_bench_train(data: list[str], profile: str, batch_size: int | None = None
         "machine": f"{platform.machine()}, {os.cpu_count()} cpus",
         "load_average": [round(x, 2) for x in os.getloadavg()],
     }
+    if run.rank != 0:
+        return result
     print(json.dumps(result, indent=2))
     if json_out:
         Path(json_out).parent.mkdir(parents=True, exist_ok=True)
