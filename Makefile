@@ -59,7 +59,7 @@ checkpoint-highway: setup
 checkpoint-urban: setup
 	$(BIN)/saml simulate --profile urban --scenes 16000 --seed 0 --out data/sim-urban-16k --workers 1 --quiet
 	OMP_NUM_THREADS=1 $(BIN)/saml train --data sim:data/sim-urban-16k --profile urban --epochs 1000 \
-	  --max-steps 15000 --max-minutes 110 --eval-every-samples 64000 --seed 0 --out runs/urban --quiet $(RESUME)
+	  --max-steps 8000 --max-minutes 110 --eval-every-samples 32000 --seed 0 --out runs/urban --quiet $(RESUME)
 	mkdir -p models/urban && cp runs/urban/best.pt models/urban/model.pt
 	$(BIN)/python -m model.training.card --checkpoint models/urban/model.pt --data sim:data/sim-urban-16k \
 	  --summary runs/urban/train_summary.json --datacard data/sim-urban-16k/datacard.json \
