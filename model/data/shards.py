@@ -253,3 +253,38 @@ class ShardBlockSampler(torch.utils.data.Sampler):
             rows.append(rng.permutation(block))
         flat = np.concatenate(rows) if rows else np.zeros(0, dtype=np.int64)
         return iter(flat[self.rank::self.world][:len(self)].tolist())
+
+
+class SizeGroupedSampler(ShardBlockSampler):
+    """``ShardBlockSampler`` whose consecutive ``batch_size`` rows are scenes of similar size.
+
+    Within each block of shards the rows are ordered by ``sizes`` (ties broken at random), cut
+    into batches, and the batches of the whole epoch shuffled: every row is still seen once an
+    epoch, but a batch padded to its largest scene pads little. (Batches are then less mixed in
+    scene density; ``saml bench train`` measures what it gives.)
+
+    Args:
+        sizes: ``[N]`` a size per dataset row (e.g. the neighbour slots it uses).
+        batch_size: rows per batch (the DataLoader's, per process).
+    """
+
+    def __init__(self, ds: Dataset, sizes: np.ndarray, batch_size: int, seed: int = 0,
+                 block: int = 4, rank: int = 0, world: int = 1) -> None:
+        super().__init__(ds, seed=seed, block=block, rank=rank, world=world)
+        if len(sizes) != self.total:
+            raise ValueError(f"{len(sizes)} sizes for {self.total} rows")
+        self.sizes, self.batch_size = np.asarray(sizes), batch_size
+
+    def __iter__(self):
+        rng = np.random.default_rng((self.seed, self.epoch, 1))
+        order = rng.permutation(len(self.groups))
+        batches = []
+        step = self.batch_size * self.world  # one batch for every process
+        for b in range(0, len(order), self.block):
+            block = np.concatenate([self.groups[k] for k in order[b:b + self.block]])
+            block = block[np.lexsort((rng.random(block.size), self.sizes[block]))]
+            batches += [block[i:i + step] for i in range(0, block.size, step)]
+        batches = [batches[i] for i in rng.permutation(len(batches))]
+        flat = np.concatenate(batches) if batches else np.zeros(0, dtype=np.int64)
+        return iter(flat[self.rank::self.world][:len(self)].tolist())
+

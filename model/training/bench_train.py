@@ -40,7 +40,8 @@ LEVERS = ("precompute_tail_metrics", "trim_padding", "share_lanes", "skip_padded
 def run_bench_train(data: list[str], profile: str, batch_size: int | None = None, steps: int = 10,
                     warmup: int = 2, threads: int | None = None, seed: int = 0,
                     json_out: str | None = None, model_overrides: dict[str, Any] | None = None,
-                    without: tuple[str, ...] = (), workers: int = 0) -> dict[str, Any]:
+                    without: tuple[str, ...] = (), workers: int = 0,
+                    group_by_size: bool = False) -> dict[str, Any]:
     """Time ``steps`` training steps (after ``warmup``); returns the figures (see module doc).
     ``without`` turns training-speed levers (``LEVERS``) off, to measure each one."""
     unknown = set(without) - set(LEVERS)
@@ -50,7 +51,8 @@ def run_bench_train(data: list[str], profile: str, batch_size: int | None = None
         torch.set_num_threads(threads)
     tc = TrainConfig(data=data, profile=profile, batch_size=batch_size, seed=seed, progress=False,
                      setup_batches=4, val_max_samples=0, model_overrides=model_overrides or {},
-                     num_workers=workers, **{lever: False for lever in without})
+                     num_workers=workers, group_by_size=group_by_size,
+                     **{lever: False for lever in without})
     run = build_training(tc)
     batches = iter(run.loader(epoch=0))
     per_stage: dict[str, list[float]] = {k: [] for k in ("data", *STAGES)}
@@ -82,6 +84,7 @@ def run_bench_train(data: list[str], profile: str, batch_size: int | None = None
         "steps": steps,
         "levers_off": sorted(without),
         "workers": workers,
+        "group_by_size": group_by_size,
         "stages": {f"{k}_ms": round(float(np.median(v)) * 1e3, 1) for k, v in per_stage.items()},
         "data": data,
         "profile": profile,
@@ -111,6 +114,8 @@ def add_bench_train_command(bsub: argparse._SubParsersAction) -> None:
                     help="turn a training-speed lever off (repeatable), to measure what it gives")
     bt.add_argument("--workers", type=int, default=0,
                     help="DataLoader worker processes (default 0: batches built on the training thread)")
+    bt.add_argument("--group-by-size", action="store_true",
+                    help="batches of scenes with similar neighbour counts (off in saml train)")
     bt.add_argument("--model-config", help="JSON of SAMLConfig overrides")
     bt.add_argument("--json", help="write the figures here")
     bt.set_defaults(func=_cmd)
@@ -120,5 +125,5 @@ def _cmd(args: argparse.Namespace) -> int:
     overrides = json.loads(args.model_config) if args.model_config else {}
     run_bench_train(args.data, args.profile, args.batch_size, args.steps, args.warmup, args.threads,
                     json_out=args.json, model_overrides=overrides, without=tuple(args.without),
-                    workers=args.workers)
+                    workers=args.workers, group_by_size=args.group_by_size)
     return 0

@@ -32,7 +32,7 @@ from torch.utils.data import ConcatDataset, DataLoader, Dataset, Subset
 from tqdm import tqdm
 
 from model.config import SAMLConfig, get_profile
-from model.data.shards import ShardBlockSampler
+from model.data.shards import ShardBlockSampler, SizeGroupedSampler
 from model.data.sources import open_dataset
 from model.metrics import compute_metrics, mode_errors
 from model.saml import SAML
@@ -74,6 +74,7 @@ class TrainConfig:
     trim_padding: bool = True  # batches cut to their largest scene
     share_lanes: bool = True  # each distinct lane segment of a batch encoded once
     skip_padded_rows: bool = True  # the neighbour and lane GRUs run over existing rows only
+    group_by_size: bool = False  # batches of scenes with similar neighbour counts (less padding)
 
 
 @dataclass(frozen=True)
@@ -114,13 +115,19 @@ class WithTailMetrics(Dataset):
 
 
 @torch.no_grad()
-def tail_metrics_of(net: SAML, ds: Dataset, progress: bool = False, batch_size: int = 512) -> np.ndarray:
-    """``[N, 14]`` float32 raw tail metrics of every sample of ``ds``, in order."""
-    out = []
+def tail_metrics_of(net: SAML, ds: Dataset, progress: bool = False,
+                    batch_size: int = 512) -> tuple[np.ndarray, np.ndarray]:
+    """One pass over ``ds`` in order: ``[N, 14]`` float32 raw tail metrics of every sample, and
+    ``[N]`` the agent slots each one uses (target included; for ``SizeGroupedSampler``)."""
+    metrics, agents = [], []
     batches = DataLoader(ds, batch_size=batch_size, collate_fn=collate_trimmed)
     for b in tqdm(batches, desc="tail metrics", disable=not progress, leave=False):
-        out.append(net.tail_metrics(b.hist, b.hist_mask, b.agent_type, b.agent_size).float().numpy())
-    return np.concatenate(out) if out else np.zeros((0, 14), np.float32)
+        metrics.append(net.tail_metrics(b.hist, b.hist_mask, b.agent_type, b.agent_size).float().numpy())
+        used = b.hist_mask.flatten(2).any(-1).numpy()  # [B, A]
+        agents.append(np.where(used.any(1), used.shape[1] - np.argmax(used[:, ::-1], 1), 0))
+    if not metrics:
+        return np.zeros((0, 14), np.float32), np.zeros(0, np.int64)
+    return np.concatenate(metrics), np.concatenate(agents)
 
 
 def seed_everything(seed: int) -> None:
@@ -310,7 +317,7 @@ class TrainingRun:
     train_ds: Dataset
     val_ds: Dataset | None
     batch_size: int
-    sampler: ShardBlockSampler
+    sampler: ShardBlockSampler  # or its SizeGroupedSampler
     rank: int
     world: int
 
@@ -379,8 +386,13 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     if world > 1:
         model = torch.nn.parallel.DistributedDataParallel(net, find_unused_parameters=True)
     sampler = ShardBlockSampler(train_ds, seed=tc.seed, rank=rank, world=world)
-    if tc.precompute_tail_metrics:
-        train_ds = WithTailMetrics(train_ds, tail_metrics_of(net, train_ds, tc.progress and rank == 0))
+    if tc.precompute_tail_metrics or tc.group_by_size:
+        metrics, agents = tail_metrics_of(net, train_ds, tc.progress and rank == 0)
+        if tc.group_by_size:
+            sampler = SizeGroupedSampler(train_ds, agents, batch_size, seed=tc.seed, rank=rank,
+                                         world=world)
+        if tc.precompute_tail_metrics:
+            train_ds = WithTailMetrics(train_ds, metrics)
     net.train()
     return TrainingRun(tc, cfg, net, model, opt, sched, train_ds, val_ds, batch_size, sampler,
                        rank, world)

@@ -48,3 +48,23 @@ def test_training_batches_give_the_same_loss_and_gradients_as_padded_ones(tmp_pa
     assert len(g1) == len(g2)
     for a, b in zip(g1, g2):
         torch.testing.assert_close(b, a, rtol=1e-3, atol=1e-4)
+
+
+def test_size_grouped_batches_visit_every_row_once_and_pad_less(tmp_path):
+    import numpy as np
+
+    from model.data.shards import ShardBlockSampler, SizeGroupedSampler
+
+    shards = write_synthetic_shards(tmp_path / "sim", n=96)
+    run = build_training(TrainConfig(data=[f"sim:{shards}"], batch_size=8, progress=False,
+                                     val_max_samples=0, model_overrides=SMALL, group_by_size=True))
+    assert isinstance(run.sampler, SizeGroupedSampler)
+    rows = list(run.sampler)
+    assert sorted(rows) == list(range(len(run.train_ds)))
+    sizes = run.sampler.sizes
+
+    def mean_batch_spread(order):
+        return np.mean([np.ptp(sizes[order[i:i + 8]]) for i in range(0, len(order) - 7, 8)])
+
+    plain = list(ShardBlockSampler(run.train_ds.ds, seed=0))
+    assert mean_batch_spread(rows) < mean_batch_spread(plain)
