@@ -36,8 +36,9 @@ def plot_curves(runs: dict[str, list[dict[str, float]]], out: str | Path,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(5 * len(PANELS), 4), sharex=True)
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(5 * len(PANELS), 5), sharex=True)
     for ax, (key, label) in zip(axes, PANELS):
         for name, rows in runs.items():
             pts = [(r["samples"], r[key]) for r in rows if key in r]
@@ -49,13 +50,15 @@ def plot_curves(runs: dict[str, list[dict[str, float]]], out: str | Path,
                            label=ref["label"])
         ax.axhline(1.0, color="grey", lw=0.8, ls="--")
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("training samples seen")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06 + 0.04 * ((len(labels) - 1) // 3), 1, 1))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
