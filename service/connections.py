@@ -8,9 +8,12 @@ reading, is held for ever. ``GuardedH11Protocol`` adds
   and closed at once, so the server never holds more;
 - a header timer: a connection must finish a request's headers within ``header_timeout_s`` of
   opening, or of the first byte of that request (slow-loris clients, idle TCP connections);
-- a drain timer: when a response is complete while the client is still sending its body (an early
-  413, 415, 422 or 503), uvicorn discards the rest as it comes; the connection is closed if the
-  body has not ended ``drain_timeout_s`` later.
+- a lingering close: when a response is complete while the client is still sending its body (an
+  early 413, 415, 422 or 503), the rest is discarded as raw bytes, not parsed by h11 (four 8.3 MB
+  bodies refused on their agent count cost the server 20-30 ms of CPU this way, 50-70 ms parsed
+  and dropped by h11); the write side is shut after the answer (the client reads it, then EOF: it
+  cannot reuse the connection), and the connection is closed when the client ends it or
+  ``drain_timeout_s`` later.
 
 The body of a request being read is the REST adapter's (``http_body_timeout_s``, 408). Closes are
 counted in ``saml_connections_closed_total{reason}``.
@@ -44,6 +47,7 @@ class GuardedH11Protocol(H11Protocol):
     _header_timer: asyncio.TimerHandle | None = None
     _drain_timer: asyncio.TimerHandle | None = None
     _refused = False
+    _discarding = False
 
     # ---- asyncio.Protocol ---------------------------------------------------------------------
     def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
@@ -54,7 +58,7 @@ class GuardedH11Protocol(H11Protocol):
         self._header_timer = self._later(self.header_timeout_s, self._header_timeout)
 
     def data_received(self, data: bytes) -> None:
-        if self._refused:
+        if self._refused or self._discarding:
             return
         super().data_received(data)
         self._follow_request_state()
@@ -66,7 +70,7 @@ class GuardedH11Protocol(H11Protocol):
     def on_response_complete(self) -> None:
         super().on_response_complete()
         if self.conn.their_state is h11.SEND_BODY and not self.transport.is_closing():
-            self._drain_timer = self._later(self.drain_timeout_s, self._drain_timeout)
+            self._linger()
 
     # ---- the limits -----------------------------------------------------------------------------
     def _refuse(self, transport: asyncio.Transport) -> None:
@@ -77,17 +81,22 @@ class GuardedH11Protocol(H11Protocol):
         transport.close()
         self._count("connection_limit")
 
+    def _linger(self) -> None:
+        """Answered before the body's end: discard the rest unparsed, shut the write side after
+        the answer, close at ``drain_timeout_s`` at the latest."""
+        self._discarding = True
+        self._unset_keepalive_if_required()
+        if self.transport.can_write_eof():
+            self.transport.write_eof()
+        self._drain_timer = self._later(self.drain_timeout_s, self._drain_timeout)
+
     def _follow_request_state(self) -> None:
-        """Arm the header timer while a request's headers are incomplete, drop it once they are;
-        drop the drain timer once the body has ended."""
-        state = self.conn.their_state
-        if state is h11.IDLE:
+        """Arm the header timer while a request's headers are incomplete, drop it once they are."""
+        if self.conn.their_state is h11.IDLE:
             if self._header_timer is None:
                 self._header_timer = self._later(self.header_timeout_s, self._header_timeout)
         else:
             self._cancel("_header_timer")
-        if state is not h11.SEND_BODY:
-            self._cancel("_drain_timer")
 
     def _header_timeout(self) -> None:
         self._header_timer = None
@@ -98,7 +107,7 @@ class GuardedH11Protocol(H11Protocol):
 
     def _drain_timeout(self) -> None:
         self._drain_timer = None
-        if self.conn.their_state is h11.SEND_BODY and not self.transport.is_closing():
+        if not self.transport.is_closing():
             self.transport.close()
             self._count("body_timeout")
 

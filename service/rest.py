@@ -7,8 +7,9 @@ it in the inference pool. Before that, in this order: the media type must be ``a
 preflight); the size must be within ``max_body_bytes`` (413, ``Content-Length`` first, then the
 streamed bytes); all bodies being held must fit ``max_buffered_body_bytes`` (503 + Retry-After);
 the body must arrive within ``http_body_timeout_s`` (408); and its agents, lanes and values are
-counted as it arrives (``JsonShapeCounter``): past the limits the rest is drained unkept and the
-answer is 422 naming the field, with nothing parsed. A client that goes away mid-body is logged
+counted as it arrives (``JsonShapeCounter``): past the limits the answer is 422 naming the field
+at once, with nothing parsed. An answer given before the body's end leaves the rest to the
+connection, which discards it unparsed (``service.connections``). A client that goes away mid-body is logged
 once at INFO and counted as 499 (``saml_client_disconnects_total``), not as an error. Error
 answers never carry an exception's class or text (an unexpected one gets an error id that the log
 line carries too).
@@ -132,16 +133,12 @@ class BodyReader:
         try:
             async with asyncio.timeout(self.timeout_s):
                 async for chunk in self._chunks():
-                    if not self.counter.errors and not self.counter.feed(chunk):
-                        chunks.append(chunk)
-                    elif self.held:  # past the limits: the rest is drained, nothing kept
-                        chunks.clear()
-                        self.release()
+                    if self.counter.feed(chunk):  # past the limits: answered now, the rest discarded unread
+                        raise InvalidRequest(self.counter.errors)
+                    chunks.append(chunk)
         except TimeoutError:
             raise BodyTimeout(f"the body did not arrive within {self.timeout_s:.3g} s "
                               f"({self.received} bytes received)") from None
-        if self.counter.errors:
-            raise InvalidRequest(self.counter.errors)
         return b"".join(chunks)
 
     async def _chunks(self) -> AsyncIterator[bytes]:
@@ -150,7 +147,7 @@ class BodyReader:
                 self.received += len(chunk)
                 if self.received > self.limit:
                     raise PayloadTooLarge([FieldError("body", f"body exceeds the limit of {self.limit} bytes")])
-                if self.declared is None and not self.counter.errors:
+                if self.declared is None:
                     self._hold(len(chunk))
                 yield chunk
         except ClientDisconnect:

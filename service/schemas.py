@@ -65,9 +65,9 @@ class JsonShapeCounter:
       bounds the values to parse (``Limits.max_json_commas`` is the most a valid request holds,
       ids full of commas included).
 
-    ``feed`` returns the errors once a count is past its limit (and stops counting: the rest of
-    the body is only drained). The regex work is on the chunks as they come, a few microseconds
-    per 64 KiB chunk of a valid body.
+    ``feed`` returns the errors once a count is past its limit (the caller answers at once; the
+    rest of the body is not read). The work is done on the chunks as they come: ~0.13 ms per
+    64 KiB of a typical request's JSON (measured on a loaded 2-core machine).
     """
 
     _WS = rb"[ \t\r\n]{0,16}"

@@ -27,7 +27,8 @@ from service._proto import forecaster_pb2 as pb
 from service._proto import forecaster_pb2_grpc as pb_grpc
 from service.grpc_server import StreamSlots, peer_address, server_options
 from service.settings import ServiceSettings
-from tests.service.conftest import GRPC_OPTIONS, TEST_LIMITS, RunningService, make_settings, start_in_thread, stop_service
+from tests.service.conftest import (GRPC_OPTIONS, TEST_LIMITS, RunningService, make_settings, start_in_thread,
+                                    stop_service)
 from tests.service.scenes import highway_request
 from tests.service.test_grpc_server import request_message
 
@@ -178,7 +179,7 @@ def test_grpc_request_with_too_many_agents_is_refused_on_its_count(hardened):
     assert fields == [{"field": "agents", "message": "5000 agents; the limit is 40"}]
 
 
-def test_total_history_points_are_limited_per_request(tiny_checkpoint):
+def test_total_history_points_are_limited_per_request():
     """``max_total_history_points`` names the agent at which the total runs past it."""
     from service.dataplane import Limits, RequestShape, check_shape
 
@@ -239,24 +240,27 @@ def test_an_idle_keep_alive_connection_is_closed(hardened):
 
 
 def test_an_answered_body_that_keeps_coming_is_cut_after_the_body_timeout(hardened):
-    """415 is answered before the body is read, and the rest is drained as it comes: a client
-    trickling a byte every 0.1 s is cut once the body timeout has passed."""
+    """415 is answered before the body is read; the rest is discarded unparsed (the server shuts
+    its side after the answer) and a client trickling a byte every 0.1 s is cut once the body
+    timeout has passed."""
     t0 = time.monotonic()
     sock = connect(hardened, head(1000, "text/plain") + b"x")
     sock.settimeout(0.1)
-    answer = b""
+    answer, eof = b"", False
     try:
         while time.monotonic() - t0 < BODY_TIMEOUT_S + SLACK_S:
             sock.sendall(b"x")
             try:
-                answer += sock.recv(65536)
+                chunk = sock.recv(65536)
+                answer, eof = answer + chunk, eof or not chunk
             except socket.timeout:
                 pass
+            time.sleep(0.1)
     except (BrokenPipeError, ConnectionResetError):
         pass
     secs = time.monotonic() - t0
     sock.close()
-    assert answer.startswith(b"HTTP/1.1 415")
+    assert answer.startswith(b"HTTP/1.1 415") and eof  # the answer, then the server's end of writing
     assert BODY_TIMEOUT_S * 0.9 <= secs <= BODY_TIMEOUT_S + SLACK_S
     assert metrics(hardened).value("saml_connections_closed_total", reason="body_timeout") >= 1
 
@@ -405,7 +409,8 @@ def test_a_grpc_client_cancelling_its_stream_is_one_info_line_and_no_error(harde
     assert after.value("saml_errors_total", transport="grpc") == before.value("saml_errors_total", transport="grpc")
     assert after.value("saml_active_streams") == 0
     ends = [r for r in caplog.records if r.getMessage().startswith("stream from")]
-    assert len(ends) == 1 and ends[0].levelno == logging.INFO and "(client_closed) after 1 frames" in ends[0].getMessage()
+    assert len(ends) == 1 and ends[0].levelno == logging.INFO
+    assert "(client_closed) after 1 frames" in ends[0].getMessage()
     assert not [r for r in caplog.records if r.levelno >= logging.WARNING and r.name.startswith("saml")]
 
 

@@ -213,10 +213,10 @@ def test_oversize_body_is_413_by_content_length(service):
 
 
 def test_oversize_chunked_body_is_413_while_streaming(service):
-    def chunks():
+    def chunks():  # whitespace: too big, but no more values than a request may hold (that is a 422)
         yield b'{"agents": ['
         for _ in range(400):
-            yield b"[" + b"0.0," * 250 + b"0.0],"
+            yield b" " * 1000
     r = service.http.post("/predict", content=chunks(), headers={"content-type": "application/json"})
     assert r.status_code == 413
     assert r.json()["error"] == "payload_too_large"
