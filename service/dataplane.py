@@ -580,13 +580,14 @@ class DataPlane:
             DeadlineExceeded: the deadline passed; the work is dropped (never started when it was
                 still queued; a running call stops at its next ``check_deadline``).
         """
-        budget = self.settings.request_timeout_s if timeout_s is None else min(timeout_s, self.settings.request_timeout_s)
+        budget = min(self.settings.request_timeout_s, timeout_s if timeout_s is not None else float("inf"))
         until = Deadline.after(budget if deadline else float("inf"))
         self._admit()
         future = self._executor.submit(_run_with_deadline, until, fn, args)
         future.add_done_callback(self._release)  # when the work ends or is cancelled unstarted
         try:
-            return await asyncio.wait_for(asyncio.wrap_future(future), max(until.remaining(), 0.0) if deadline else None)
+            wait_s = max(until.remaining(), 0.0) if deadline else None
+            return await asyncio.wait_for(asyncio.wrap_future(future), wait_s)
         except asyncio.TimeoutError:
             raise DeadlineExceeded(f"no answer within the deadline of {budget:.3g} s; the call was dropped, "
                                    f"retry later") from None

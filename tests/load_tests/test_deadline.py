@@ -23,7 +23,7 @@ from service._proto import forecaster_pb2_grpc as pb_grpc
 from service.dataplane import DataPlane
 from service.observability import ServiceMetrics
 from tests.load_tests.conftest import SlowPredictor
-from tests.service.conftest import GRPC_OPTIONS, make_settings, start_in_thread, stop_service
+from tests.service.conftest import make_settings, start_in_thread, stop_service
 from tests.service.scenes import highway_request
 from tests.service.test_grpc_server import request_message
 
