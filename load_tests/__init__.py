@@ -8,4 +8,5 @@
 ``bench_service``       ``saml bench service``: start ``saml serve``, run both clients, one table
 ``soak``                minutes of load while sampling the server's RSS
 ``locustfile``          the same REST load for locust
+``probe_hostile``       a hostile client's probe of ``saml serve`` (issue 11), before/after figures
 """

@@ -23,10 +23,13 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import multiprocessing
 import os
 import re
+import socket
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Awaitable, Callable
@@ -130,70 +133,91 @@ def request_head(content_length: int, content_type: str = "application/json") ->
 
 
 async def open_raw(host: str, port: int, first_bytes: bytes = b"") -> tuple[asyncio.StreamReader,
-                                                                          asyncio.StreamWriter] | None:
-    """A TCP connection with ``first_bytes`` sent; None when the server refuses it."""
+                                                                          asyncio.StreamWriter, float] | None:
+    """A TCP connection with ``first_bytes`` sent, and when it opened; None when it could not be
+    opened."""
     try:
         reader, writer = await asyncio.wait_for(asyncio.open_connection(host, port), 10)
+        opened = time.monotonic()
         if first_bytes:
             writer.write(first_bytes)
             await asyncio.wait_for(writer.drain(), 30)
-        return reader, writer
+        return reader, writer, opened
     except (OSError, asyncio.TimeoutError):
         return None
 
 
-async def seconds_until_closed(reader: asyncio.StreamReader, t0: float, limit_s: float) -> float | None:
-    """Seconds from ``t0`` until the server closes the connection; None if still open at ``limit_s``."""
+@dataclass
+class Closed:
+    """How the server ended one held connection: seconds after it opened (None: still open at
+    the end of the wait) and the status it answered first (None: closed without a word)."""
+
+    seconds: float | None
+    status: str | None
+
+
+async def watch_connection(reader: asyncio.StreamReader, opened: float, limit_s: float) -> Closed:
+    """Read what the server sends until it closes the connection, at most ``limit_s`` after
+    ``opened``."""
+    data = b""
+
     async def drain() -> float:
+        nonlocal data
         try:
-            while await reader.read(65536):
-                pass
+            while chunk := await reader.read(65536):
+                data += chunk[:64] if len(data) < 64 else b""
         except (ConnectionError, OSError):
             pass
-        return time.monotonic() - t0
+        return time.monotonic() - opened
     try:
-        return await asyncio.wait_for(drain(), max(limit_s - (time.monotonic() - t0), 0.01))
+        seconds: float | None = await asyncio.wait_for(drain(), max(limit_s - (time.monotonic() - opened), 0.01))
     except asyncio.TimeoutError:
-        return None
+        seconds = None
+    status = data.split(b" ", 2)[1].decode() if data.startswith(b"HTTP/1.1 ") else None
+    return Closed(seconds, status)
 
 
 async def hold_connections(ctx: ProbeContext, count: int, first_bytes: bytes, hold_s: float
-                           ) -> tuple[int, list[float | None], float]:
-    """Open ``count`` connections each sending ``first_bytes`` and then nothing; returns
-    (refused at connect, seconds until each accepted one was closed, peak RSS growth MB)."""
+                           ) -> tuple[int, list[Closed], float]:
+    """Open ``count`` connections each sending ``first_bytes`` and then nothing; returns (not
+    opened at all, how each opened one ended, RSS growth MB half a second after they opened)."""
     host, port = ctx.host_port
     rss0 = ctx.rss_mb()
-    t0 = time.monotonic()
     conns = await asyncio.gather(*(open_raw(host, port, first_bytes) for _ in range(count)))
     opened = [c for c in conns if c is not None]
+    watchers = [asyncio.create_task(watch_connection(r, t, hold_s)) for r, _, t in opened]
     await asyncio.sleep(0.5)
     peak = ctx.rss_mb() - rss0
-    closes = await asyncio.gather(*(seconds_until_closed(r, t0, hold_s) for r, _ in opened))
-    for _, w in opened:
+    closes = await asyncio.gather(*watchers)
+    for _, w, _ in opened:
         w.close()
     return count - len(opened), list(closes), peak
 
 
-AT_ONCE_S = 0.5  # a connection closed this soon after opening was refused, not timed out
+AT_ONCE_S = 0.5  # a connection closed this soon after opening, without an answer, was refused
 
 
-def close_figures(refused: int, closes: list[float | None]) -> dict[str, Any]:
-    """Counts of connections refused (at connect or closed within ``AT_ONCE_S``), closed later
-    by the server, and still open; the latest close."""
-    closed = [c for c in closes if c is not None]
-    at_once = sum(c < AT_ONCE_S for c in closed)
-    return {"refused": refused + at_once, "closed_later": len(closed) - at_once,
-            "still_open": len(closes) - len(closed), "max_close_s": max(closed) if closed else None,
-            "median_close_s": float(np.median([c for c in closed if c >= AT_ONCE_S])) if len(closed) > at_once
-            else None}
+def close_figures(not_opened: int, closes: list[Closed]) -> dict[str, Any]:
+    """Refused (not opened, answered 503, or closed within ``AT_ONCE_S`` without an answer),
+    closed later by the server (by a timeout), still open; the latest and median close."""
+    def was_refused(c: Closed) -> bool:
+        return c.status == "503" or (c.status is None and c.seconds is not None and c.seconds < AT_ONCE_S)
+    refused = [c for c in closes if was_refused(c)]
+    later = [c for c in closes if not was_refused(c) and c.seconds is not None]
+    seconds = [c.seconds for c in closes if c.seconds is not None]
+    return {"refused": not_opened + len(refused), "closed_later": len(later),
+            "still_open": sum(c.seconds is None for c in closes), "max_close_s": max(seconds) if seconds else None,
+            "median_close_s": float(np.median([c.seconds for c in later])) if later else None,
+            "statuses": _count([c.status for c in closes])}
 
 
-def describe_closes(refused: int, closes: list[float | None], hold_s: float) -> tuple[str, float | None]:
-    f = close_figures(refused, closes)
+def describe_closes(not_opened: int, closes: list[Closed], hold_s: float) -> tuple[str, float | None]:
+    f = close_figures(not_opened, closes)
     later = (f"{f['closed_later']} closed by the server after {f['median_close_s']:.1f} s (median)"
              if f["closed_later"] else "0 closed later")
-    return f"{f['refused']} refused at once, {later}, {f['still_open']} still open after {hold_s:.0f} s", \
-        f["median_close_s"]
+    statuses = ", ".join(f"{n} x {k}" for k, n in sorted(f["statuses"].items(), key=str) if k is not None)
+    return (f"{f['refused']} refused at once, {later}, {f['still_open']} still open after {hold_s:.0f} s"
+            + (f"; answers {statuses}" if statuses else "")), f["median_close_s"]
 
 
 # ---- metrics ---------------------------------------------------------------------------------------
@@ -228,7 +252,7 @@ async def probe_lane_lengths(ctx: ProbeContext, http: httpx.AsyncClient, lengths
         rss0 = ctx.rss_mb()
         status, secs, _ = await timed_post(http, with_lanes([straight_lane(length)]))
         ctx.add(Row("1 lane bomb", f"REST one 2-point lane of {length:.0e} m", f"{status}", secs,
-                    ctx.rss_mb() - rss0, {"status": status}))
+                    ctx.rss_mb() - rss0, extra={"status": status}))
 
 
 async def probe_diagonal_bomb(ctx: ProbeContext, http: httpx.AsyncClient, repeats: int) -> None:
@@ -242,7 +266,7 @@ async def probe_diagonal_bomb(ctx: ProbeContext, http: httpx.AsyncClient, repeat
     codes = ", ".join(f"{n} x {s}" for s, n in sorted(_count(statuses).items(), key=str))
     ctx.add(Row("1 lane bomb", f"REST lane (9e6, 9e6) -> (-9e6, -9e6), {repeats} requests",
                 f"{codes}; max {max(times):.3f} s, median {float(np.median(times)):.3f} s", max(times),
-                ctx.rss_mb() - rss0, {"times_s": times, "statuses": statuses}))
+                ctx.rss_mb() - rss0, extra={"times_s": times, "statuses": statuses}))
 
 
 def _count(values: list[Any]) -> dict[Any, int]:
@@ -284,7 +308,7 @@ async def probe_stream_lane(ctx: ProbeContext, lane_m: float) -> None:
         secs = time.perf_counter() - t0
         call.cancel()
     ctx.add(Row("1 lane bomb", f"gRPC StreamPredict frame ({frame.ByteSize()} bytes) with a {lane_m:.0e} m lane",
-                result, secs, ctx.rss_mb() - rss0, {"result": result}))
+                result, secs, ctx.rss_mb() - rss0, extra={"result": result}))
 
 
 # ---- finding 2: parsing before limits ---------------------------------------------------------------
@@ -294,42 +318,94 @@ async def probe_huge_body(ctx: ProbeContext, http: httpx.AsyncClient, agents: in
     status, secs, resp = await timed_post(http, body)
     fields = [d["field"] for d in resp.json().get("detail", [])] if resp is not None and status != 200 else []
     ctx.add(Row("2 parse before limits", f"REST {agents} minimal agents ({len(body) / 1e6:.1f} MB)",
-                f"{status} {fields[:3]}", secs, ctx.rss_mb() - rss0, {"status": status, "fields": fields}))
+                f"{status} {fields[:3]}", secs, ctx.rss_mb() - rss0, extra={"status": status, "fields": fields}))
+
+
+async def open_loop(http: httpx.AsyncClient, body: dict[str, Any], calls: int, spacing_s: float) -> list[float]:
+    """``calls`` requests sent at ``k * spacing_s`` whatever the earlier ones do; each one's
+    latency from its scheduled send (NaN when not answered 200)."""
+    t0 = time.perf_counter()
+
+    async def one(k: int) -> float:
+        scheduled = t0 + k * spacing_s
+        await asyncio.sleep(max(0.0, scheduled - time.perf_counter()))
+        status, _, _ = await timed_post(http, body)
+        return time.perf_counter() - scheduled if status == 200 else float("nan")
+    return list(await asyncio.gather(*(one(k) for k in range(calls))))
+
+
+def p99_ms(latencies: list[float]) -> float:
+    ok = [x for x in latencies if x == x]
+    return float(np.percentile(ok, 99)) * 1e3 if ok else float("nan")
+
+
+def send_huge_bodies(host: str, port: int, agents: int, count: int, ready: Any, go: Any, finish: Any,
+                     out: Any) -> None:
+    """In a process of its own (so the client measuring the valid requests does not share its
+    event loop or its GIL): ``count`` bodies of ``agents`` minimal agents sent at once over raw
+    sockets when ``go`` is set; their status codes to ``out``; the process stays idle until
+    ``finish`` (its start-up and exit cost CPU, which must not fall into the measurement)."""
+    body = minimal_agents_body(agents)
+    data = request_head(len(body)) + body
+
+    def one(_: int) -> str:
+        try:
+            with socket.create_connection((host, port), timeout=60) as sock:
+                sock.sendall(data)
+                answer = sock.recv(64)
+            return answer.split(b" ", 2)[1].decode() if answer.startswith(b"HTTP/1.1 ") else "no answer"
+        except OSError as e:
+            return type(e).__name__
+
+    ready.set()
+    go.wait(120)
+    with ThreadPoolExecutor(count) as pool:
+        out.put(list(pool.map(one, range(count))))
+    finish.wait(120)
 
 
 async def probe_latency_under_attack(ctx: ProbeContext, http: httpx.AsyncClient, agents: int,
-                                     slow_clients: int, unloaded_n: int, window_s: float) -> None:
-    """A valid request's latency alone, then while ``slow_clients`` connections stall and 4 huge
-    bodies are served (one valid request at a time, every 50 ms, until the bodies are answered)."""
+                                     slow_clients: int, unloaded_n: int, calls: int = 60,
+                                     spacing_s: float = 0.02) -> None:
+    """A valid request's latency: one at a time alone; then open loop (``calls`` at ``spacing_s``)
+    alone, and open loop again starting with 4 huge bodies sent at once (by another process)
+    while ``slow_clients`` connections stall (half mid-headers, half mid-body). The figure is the
+    loaded open-loop p99 over the unloaded open-loop p99."""
     valid = valid_request()
     for _ in range(5):
         await timed_post(http, valid)
     alone = [(await timed_post(http, valid))[1] for _ in range(unloaded_n)]
-    p99_alone = float(np.percentile(alone, 99))
+    ctx.add(Row("latency", f"valid request alone, one at a time ({unloaded_n} calls)",
+                f"p50 {np.median(alone) * 1e3:.1f} ms, p99 {p99_ms(alone):.1f} ms", p99_ms(alone) / 1e3,
+                extra={"alone_s": alone}))
     host, port = ctx.host_port
-    stalls = [request_head(1000)[:40]] * (slow_clients // 2) + [request_head(1000) + b"{"] * (slow_clients - slow_clients // 2)
+    spawn = multiprocessing.get_context("spawn")
+    ready, go, finish, out = spawn.Event(), spawn.Event(), spawn.Event(), spawn.Queue()
+    sender = spawn.Process(target=send_huge_bodies, args=(host, port, agents, 4, ready, go, finish, out), daemon=True)
+    sender.start()
+    if not await asyncio.get_running_loop().run_in_executor(None, ready.wait, 60):
+        sender.kill()
+        raise RuntimeError(f"the huge-body sender did not start (exit code {sender.exitcode})")
+    quiet = await open_loop(http, valid, calls, spacing_s)  # the same background, the sender idle
+    half = slow_clients // 2  # stalled mid-headers, the others mid-body
+    stalls = [request_head(1000)[:40]] * half + [request_head(1000) + b"{"] * (slow_clients - half)
     slow = [c for c in await asyncio.gather(*(open_raw(host, port, b) for b in stalls)) if c is not None]
-    body = minimal_agents_body(agents)
-    async with httpx.AsyncClient(base_url=ctx.server.http_url, trust_env=False) as other:
-        huge = [asyncio.create_task(timed_post(other, body)) for _ in range(4)]
-        await asyncio.sleep(0.2)  # the bodies are on their way
-        loaded, t_end = [], time.monotonic() + window_s
-        while time.monotonic() < t_end and (not all(h.done() for h in huge) or len(loaded) < 20):
-            status, secs, _ = await timed_post(http, valid)
-            loaded.append(secs if status == 200 else float("nan"))
-            await asyncio.sleep(0.05)
-        huge_status = [(await h)[0] for h in huge]
-    for _, w in slow:
+    go.set()
+    loaded = await open_loop(http, valid, calls, spacing_s)
+    huge_status = await asyncio.get_running_loop().run_in_executor(None, out.get, True, 120)
+    finish.set()
+    sender.join(10)
+    for _, w, _ in slow:
         w.close()
-    ok = [x for x in loaded if x == x]
-    p99_loaded = float(np.percentile(ok, 99)) if ok else float("nan")
-    ctx.add(Row("latency", f"valid request alone ({unloaded_n} calls)", f"p50 {np.median(alone) * 1e3:.1f} ms, "
-                f"p99 {p99_alone * 1e3:.1f} ms", p99_alone))
-    ctx.add(Row("latency", f"valid request during {len(slow)} slow clients + 4 huge bodies ({len(loaded)} calls)",
-                f"p50 {np.median(ok) * 1e3:.1f} ms, p99 {p99_loaded * 1e3:.1f} ms, max {max(ok) * 1e3:.1f} ms, "
-                f"{len(loaded) - len(ok)} not 200; p99 / unloaded p99 = {p99_loaded / p99_alone:.2f} "
-                f"(goal <= 2); huge bodies: {huge_status}", p99_loaded,
-                extra={"alone_s": alone, "loaded_s": loaded, "p99_alone_s": p99_alone, "huge_status": huge_status}))
+    ratio = p99_ms(loaded) / p99_ms(quiet)
+    ctx.add(Row("latency", f"valid request open loop, {calls} calls every {spacing_s * 1e3:.0f} ms, alone",
+                f"p50 {np.nanmedian(quiet) * 1e3:.1f} ms, p99 {p99_ms(quiet):.1f} ms", p99_ms(quiet) / 1e3,
+                extra={"quiet_s": quiet}))
+    ctx.add(Row("latency", f"the same during {len(slow)} slow clients + 4 huge bodies sent at its start",
+                f"p50 {np.nanmedian(loaded) * 1e3:.1f} ms, p99 {p99_ms(loaded):.1f} ms, "
+                f"max {np.nanmax(loaded) * 1e3:.1f} ms, {sum(x != x for x in loaded)} not 200; "
+                f"p99 / unloaded p99 = {ratio:.2f} (goal <= 2); huge bodies: {huge_status}", p99_ms(loaded) / 1e3,
+                extra={"loaded_s": loaded, "ratio": ratio, "huge_status": huge_status}))
 
 
 # ---- finding 3: timeouts and caps -------------------------------------------------------------------
@@ -360,7 +436,7 @@ async def probe_unfinished_big_bodies(ctx: ProbeContext, count: int, body_bytes:
     refused, closes, peak = await hold_connections(ctx, count, first, hold_s)
     text, median = describe_closes(refused, closes, hold_s)
     ctx.add(Row("3 timeouts/caps", f"{count} connections holding an unfinished {body_bytes / 1e6:.0f} MB body",
-                text, median, peak, close_figures(refused, closes)))
+                text, median, peak, extra=close_figures(refused, closes)))
 
 
 async def open_stream(stub: Any, pb: Any, timeout_s: float) -> str:
@@ -446,7 +522,7 @@ async def probe_half_close_body(ctx: ProbeContext) -> None:
     conn = await open_raw(host, port, request_head(100_000) + b"{" + b" " * 49_999)
     answer = b""
     if conn is not None:
-        reader, writer = conn
+        reader, writer, _ = conn
         writer.write_eof()
         try:
             answer = await asyncio.wait_for(reader.read(4096), 5)
@@ -505,7 +581,12 @@ class ProbeConfig:
     bomb_repeats: int = 100
     huge_agents: int = 147_000
     hold_s: float = 35.0
-    stream_hold_s: float = 5.0
+    stream_hold_s: float = 12.0
+    slow_clients: int = 50
+    unloaded_calls: int = 200
+    idle_connections: int = 500
+    abandoned_streams: int = 200
+    one_connection_streams: int = 1000
     serve_args: list[str] = field(default_factory=list)
     only: list[str] | None = None
 
@@ -515,13 +596,14 @@ PROBES: dict[str, Callable[[ProbeContext, httpx.AsyncClient, ProbeConfig], Await
     "diagonal": lambda c, h, cfg: probe_diagonal_bomb(c, h, cfg.bomb_repeats) if cfg.diagonal_bomb else None,
     "stream_lane": lambda c, h, cfg: probe_stream_lane(c, cfg.stream_lane_m),
     "huge_body": lambda c, h, cfg: probe_huge_body(c, h, cfg.huge_agents),
-    "latency": lambda c, h, cfg: probe_latency_under_attack(c, h, cfg.huge_agents, 50, 200, 90.0),
-    "slow_headers": lambda c, h, cfg: probe_slow_headers(c, 50, cfg.hold_s),
-    "slow_bodies": lambda c, h, cfg: probe_slow_bodies(c, 50, cfg.hold_s),
-    "idle": lambda c, h, cfg: probe_idle_connections(c, 500, cfg.hold_s),
+    "latency": lambda c, h, cfg: probe_latency_under_attack(c, h, cfg.huge_agents, cfg.slow_clients,
+                                                            cfg.unloaded_calls),
+    "slow_headers": lambda c, h, cfg: probe_slow_headers(c, cfg.slow_clients, cfg.hold_s),
+    "slow_bodies": lambda c, h, cfg: probe_slow_bodies(c, cfg.slow_clients, cfg.hold_s),
+    "idle": lambda c, h, cfg: probe_idle_connections(c, cfg.idle_connections, cfg.hold_s),
     "big_bodies": lambda c, h, cfg: probe_unfinished_big_bodies(c, 30, 8_000_000, cfg.hold_s),
-    "abandoned_streams": lambda c, h, cfg: probe_abandoned_streams(c, h, 200, cfg.stream_hold_s),
-    "many_streams": lambda c, h, cfg: probe_streams_one_connection(c, 1000),
+    "abandoned_streams": lambda c, h, cfg: probe_abandoned_streams(c, h, cfg.abandoned_streams, cfg.stream_hold_s),
+    "many_streams": lambda c, h, cfg: probe_streams_one_connection(c, cfg.one_connection_streams),
     "hangup": lambda c, h, cfg: probe_hangup(c, h),
     "half_close": lambda c, h, cfg: probe_half_close_body(c),
     "content_types": lambda c, h, cfg: probe_content_types(c, h),
@@ -577,7 +659,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bomb-repeats", type=int, default=100)
     p.add_argument("--huge-agents", type=int, default=147_000)
     p.add_argument("--hold", type=float, default=35.0, help="seconds to wait for slow connections to be closed")
-    p.add_argument("--stream-hold", type=float, default=5.0, help="seconds abandoned streams are left open")
+    p.add_argument("--stream-hold", type=float, default=12.0,
+                   help="seconds abandoned streams are left open (the default idle timeout is 10 s)")
     p.add_argument("--only", help=f"comma-separated probes: {','.join(PROBES)}")
     p.add_argument("--serve-arg", action="append", default=[], help="extra `saml serve` argument (repeatable)")
     p.add_argument("--json", type=Path)
