@@ -70,7 +70,7 @@ def build_card(ckpt: str | Path, data: str, summary: dict[str, Any] | None, data
                      "epochs": (summary or {}).get("epochs_done"), "batch_size": (summary or {}).get("batch_size"),
                      "samples_seen": (summary or {}).get("samples_seen"),
                      "curve": (summary or {}).get("curve"),
-                     "machine": f"{platform.machine()}, {torch.get_num_threads()} torch threads"},
+                     "machine": f"{platform.machine()}, {(summary or {}).get('threads', '?')} torch threads"},
         "test": {"saml": test["saml"], "cv": test["cv"], "ratio": test["ratio"],
                  "mode_calibration": test["mode_calibration"]},
         "real_data": real_data,
@@ -88,8 +88,15 @@ def format_card(c: dict[str, Any]) -> str:
              f"({t['machine']})",
              f"- reproduce: `{c['reproduce']}`"]
     if t.get("samples_seen"):
-        lines.append(f"- samples seen: {t['samples_seen']}; learning curve: `{t.get('curve')}`")
+        lines.append(f"- samples seen: {t['samples_seen']}")
     lines += ["", *_comparison_table("test", c["test"])]
+    if t.get("curve"):
+        lines += ["", "Learning curve (validation split, ratios to constant velocity):", "",
+                  "| samples seen | minADE_1 / CV | minADE_5 / CV | worst top-1 % minADE_5 / CV |",
+                  "|---|---|---|---|"]
+        lines += [f"| {int(r['samples'])} | {r.get('minADE_1/cv', float('nan')):.2f} | "
+                  f"{r.get('minADE_5/cv', float('nan')):.2f} | "
+                  f"{r.get('worst_top1_minADE_5/cv', float('nan')):.2f} |" for r in t["curve"]]
     for spec, block in c.get("real_data", {}).items():
         lines += ["", f"Real data `{spec}` ({block['num_samples']} windows):", "",
                   *_comparison_table(block["split"], block)]

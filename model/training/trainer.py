@@ -468,6 +468,7 @@ def train(tc: TrainConfig) -> dict[str, Any]:
     summary = {"run": str(run_dir), "profile": tc.profile, "ablation": tc.ablation, "steps": step,
                "epochs_done": len(history), "train_seconds": round(time.time() - t0, 1),
                "best_val_minADE_5": best, "world_size": world, "batch_size": run.batch_size,
+               "threads": torch.get_num_threads(),
                "samples_seen": step * run.batch_size * world,
                "cv_val": curve_row(curve.cv, curve.cv) if curve.cv else {}, "curve": curve.summary(),
                "data": data_info, "history": history, "train_config": asdict(tc)}
