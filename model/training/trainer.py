@@ -201,11 +201,12 @@ def predict(net: SAML, ds: Dataset, batch_size: int = 256) -> dict[str, np.ndarr
 
 
 def validate(net: SAML, ds: Dataset, dt: float) -> dict[str, Any]:
-    p = predict(net, ds)
+    """Eval-mode metrics of ``net`` on ``ds``; the module's train/eval mode is left as it was
+    (a learning-curve point is taken in the middle of an epoch)."""
     was_training = net.training
-    out = compute_metrics(mode_errors(p["loc"], p["prob"], p["fut"], p["fut_mask"]), dt)
+    p = predict(net, ds)
     net.train(was_training)
-    return out
+    return compute_metrics(mode_errors(p["loc"], p["prob"], p["fut"], p["fut_mask"]), dt)
 
 
 CURVE_METRICS = ("minADE_1", "minADE_5", "minFDE_5", "RMSE_1s", "RMSE_3s", "RMSE_5s", "MR_5")

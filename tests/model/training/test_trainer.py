@@ -113,3 +113,17 @@ def test_learning_curve_rows_every_n_samples(shards, tmp_path):
         ratio = float(r["minADE_1"]) / summary["cv_val"]["minADE_1"]
         assert abs(float(r["minADE_1/cv"]) - ratio) < 1e-3
     assert summary["samples_seen"] == 16 * summary["steps"]
+
+
+def test_validate_leaves_a_training_model_in_training_mode(run, shards):
+    from model.training.trainer import validate
+    from model.data.sources import open_dataset
+
+    out, _ = run
+    net = load_checkpoint(str(out / "best.pt")).model
+    net.train()
+    validate(net, open_dataset(f"sim:{shards}", "highway", "val"), 0.2)
+    assert net.training  # a curve point mid-epoch must not switch the rest of the epoch to eval
+    net.eval()
+    validate(net, open_dataset(f"sim:{shards}", "highway", "val"), 0.2)
+    assert not net.training
