@@ -6,6 +6,7 @@ Commands::
     saml data stats SOURCE:PATH [--profile P] [--split S] [--json OUT]
     saml data plot  SOURCE:PATH [--index I] [--out PNG]
     saml data convert SOURCE:PATH --profile P --out DIR
+    saml data compare SOURCE:A SOURCE:B [--profile P] [--json OUT] [--plot PNG]
     saml train    --data SOURCE:PATH [--data ...] --profile P --epochs E --out RUN_DIR
                   [--ablation none|no_btp|no_iae|no_csm|no_maml] [--seed S] [--resume]
     saml evaluate --checkpoint CKPT | --baseline cv|ca|ctrv  --data SOURCE:PATH [--split test] --json OUT
@@ -88,6 +89,22 @@ def cmd_data_convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_data_compare(args: argparse.Namespace) -> int:
+    from model.data.compare import compare_datasets, format_comparison, plot_comparison
+    from model.data.sources import open_dataset
+
+    profile = _resolve_profile(args.a, args.profile)
+    sets = [open_dataset(spec, profile, args.split, progress=True) for spec in (args.a, args.b)]
+    result = compare_datasets(*sets, get_profile(profile).dt, max_windows=args.max_windows)
+    print(format_comparison(result, args.a, args.b))
+    if args.plot:
+        print(f"wrote {plot_comparison(result, args.a, args.b, args.plot)}")
+    result.pop("_values")
+    _write_json({"a": args.a, "b": args.b, "profile": profile, "split": args.split or "all", **result},
+                args.json)
+    return 0
+
+
 def add_data_commands(sub: argparse._SubParsersAction) -> None:
     data = sub.add_parser("data", help="inspect, plot and convert data sources")
     dsub = data.add_subparsers(dest="data_command", required=True)
@@ -114,6 +131,17 @@ def add_data_commands(sub: argparse._SubParsersAction) -> None:
     cv.add_argument("--out", required=True, help="output folder (gets train/ val/ test/)")
     cv.add_argument("--stride", type=float, default=1.0, help="window stride in seconds (default 1)")
     cv.set_defaults(func=cmd_data_convert)
+
+    cmp = dsub.add_parser("compare", help="distance between two sources' traffic: W1 and KS of speed, "
+                                          "accelerations, jerk, yaw rate, headway, gaps, TTC, lane changes, stop-and-go")
+    cmp.add_argument("a", help=src_help)
+    cmp.add_argument("b", help=src_help)
+    cmp.add_argument("--profile", choices=sorted(PROFILES), help="default: A's shards' profile, else highway")
+    cmp.add_argument("--split", choices=["train", "val", "test"], help="the same split of both (default: all windows)")
+    cmp.add_argument("--max-windows", type=int, help="use at most this many windows of each")
+    cmp.add_argument("--json", help="write the distances to this JSON file")
+    cmp.add_argument("--plot", help="write the overlaid histograms to this PNG")
+    cmp.set_defaults(func=cmd_data_compare)
 
 
 def cmd_train(args: argparse.Namespace) -> int:
