@@ -153,7 +153,8 @@ def cmd_train(args: argparse.Namespace) -> int:
                      max_steps=args.max_steps, max_minutes=args.max_minutes,
                      max_train_samples=args.max_train_samples, init_from=args.init_from,
                      resume=args.resume, progress=not args.quiet, model_overrides=overrides,
-                     eval_every_samples=args.eval_every_samples)
+                     eval_every_samples=args.eval_every_samples,
+                     refit_mode_head_epochs=args.refit_mode_head)
     summary = train(tc)
     print(f"trained {summary['steps']} steps in {summary['train_seconds']} s -> {args.out}/best.pt")
     return 0
@@ -183,7 +184,7 @@ def cmd_ablate(args: argparse.Namespace) -> int:
 
     report = run_ablations(args.data, args.profile, args.epochs, args.out, seed=args.seed,
                            max_minutes=args.max_minutes, max_train_samples=args.max_train_samples,
-                           test_data=args.test_data)
+                           test_data=args.test_data, max_steps=args.max_steps)
     print(report)
     return 0
 
@@ -244,6 +245,9 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--model-config", help='JSON of SAMLConfig overrides, e.g. \'{"d_model": 32}\'')
     tr.add_argument("--eval-every-samples", type=int,
                     help="learning curve: validate every so many training samples (RUN_DIR/val.csv)")
+    tr.add_argument("--refit-mode-head", type=int, default=0, metavar="EPOCHS",
+                    help="after training, refit best.pt's mode head on frozen features for EPOCHS "
+                         "passes; kept if the validation minADE_1 improves (default 0: off)")
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(func=cmd_train)
 
@@ -284,6 +288,7 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     ab.add_argument("--out", required=True)
     ab.add_argument("--seed", type=int, default=0)
     ab.add_argument("--max-minutes", type=float, help="per model")
+    ab.add_argument("--max-steps", type=int, help="per model: stop after this many optimiser steps")
     ab.add_argument("--max-train-samples", type=int)
     ab.set_defaults(func=cmd_ablate)
 

@@ -65,8 +65,9 @@ def run_ablations(data: list[str], profile: str, epochs: int, out: str | Path, s
         seconds[abl] = summary["train_seconds"]
         results[abl], _, _ = evaluate(test, "test", checkpoint=str(run / "best.pt"))
     baseline, _, _ = evaluate(test, "test", baseline="cv", profile=profile)
+    budget = f"{train_kw['max_steps']} steps" if train_kw.get("max_steps") else f"{epochs} epochs"
     md = (f"# Ablations ({profile}; train {', '.join(data)}; test {test} split test; seed {seed}; "
-          f"{epochs} epochs)\n\nminADE_5 / minFDE_5 in metres; worst cases ranked by each model's own "
+          f"{budget})\n\nminADE_5 / minFDE_5 in metres; worst cases ranked by each model's own "
           f"minFDE_5; n = {baseline['num_samples']} test windows.\n\n## Table 5 layout\n\n{table5(results)}\n\n"
           f"## Table 3 layout\n\n{table3(results, baseline)}\n\nTraining seconds: "
           + ", ".join(f"{a} {s:.0f}" for a, s in seconds.items()) + "\n")

@@ -75,6 +75,9 @@ class TrainConfig:
     share_lanes: bool = True  # each distinct lane segment of a batch encoded once
     skip_padded_rows: bool = True  # the neighbour and lane GRUs run over existing rows only
     group_by_size: bool = False  # batches of scenes with similar neighbour counts (less padding)
+    # after the schedule: refit the mode head of best.pt on frozen features (0: off); see
+    # model.training.mode_head_refit
+    refit_mode_head_epochs: int = 0
 
 
 @dataclass(frozen=True)
@@ -399,6 +402,27 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
                        rank, world)
 
 
+def _refit_best(run: TrainingRun, run_dir: Path, data_info: dict[str, Any]) -> dict[str, Any] | None:
+    """Refit the mode head of ``best.pt`` (``TrainConfig.refit_mode_head_epochs``) and rewrite
+    it when the validation minADE_1 improves; None without a validation split or a best.pt."""
+    from model.training.mode_head_refit import RefitConfig, refit_mode_head
+
+    best_path = run_dir / "best.pt"
+    if run.val_ds is None or not best_path.is_file():
+        return None
+    raw = read_checkpoint(best_path)
+    run.net.load_state_dict(raw["state_dict"])
+    result = refit_mode_head(run.net, run.train_ds, run.val_ds,
+                             RefitConfig(epochs=run.tc.refit_mode_head_epochs, seed=run.tc.seed),
+                             progress=run.tc.progress)
+    if run.tc.progress:
+        print(json.dumps({"mode_head_refit": result}))
+    if result["kept"]:
+        metrics = {**raw.get("metrics", {}), "mode_head_refit": result}
+        save_checkpoint(best_path, run.net, run.cfg, data=data_info, metrics=metrics)
+    return result
+
+
 def train(tc: TrainConfig) -> dict[str, Any]:
     """Train one model; returns the summary written to ``train_summary.json``."""
     run_dir = Path(tc.out)
@@ -466,6 +490,7 @@ def train(tc: TrainConfig) -> dict[str, Any]:
                 save_checkpoint(run_dir / "best.pt", net, cfg, data=data_info, metrics=metrics)
         if stop:
             break
+    refit = _refit_best(run, run_dir, data_info) if rank == 0 and tc.refit_mode_head_epochs else None
     summary = {"run": str(run_dir), "profile": tc.profile, "ablation": tc.ablation, "steps": step,
                "epochs_done": len(history), "train_seconds": round(time.time() - t0, 1),
                "best_val_minADE_5": best, "world_size": world, "batch_size": run.batch_size,
@@ -473,6 +498,8 @@ def train(tc: TrainConfig) -> dict[str, Any]:
                "samples_seen": step * run.batch_size * world,
                "cv_val": curve_row(curve.cv, curve.cv) if curve.cv else {}, "curve": curve.summary(),
                "data": data_info, "history": history, "train_config": asdict(tc)}
+    if refit is not None:
+        summary["mode_head_refit"] = refit
     if rank == 0:
         (run_dir / "train_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if logger:
