@@ -49,8 +49,9 @@ LANKERSHIM_DIR ?= ../shared/data/ngsim-lankershim-commonroad
 REAL_HIGHWAY = $(if $(wildcard $(NGSIM_DIR)),--real commonroad:$(NGSIM_DIR)@test)
 checkpoint-highway: setup
 	$(BIN)/saml simulate --profile highway --scenes 60000 --seed 0 --out data/sim-highway-60k --quiet
-	OMP_NUM_THREADS=1 $(BIN)/saml train --data sim:data/sim-highway-60k --profile highway --epochs 1000 \
-	  --max-steps 1500 --max-minutes 110 --eval-every-samples 64000 --seed 0 --out runs/highway --quiet $(RESUME)
+	$(BIN)/saml train --data sim:data/sim-highway-60k --profile highway --epochs 1000 \
+	  --max-steps 3000 --max-minutes 110 --eval-every-samples 128000 --refit-mode-head 30 --seed 0 \
+	  --out runs/highway --quiet $(RESUME)
 	mkdir -p models/highway && cp runs/highway/best.pt models/highway/model.pt
 	$(BIN)/python -m model.training.card --checkpoint models/highway/model.pt --data sim:data/sim-highway-60k \
 	  --summary runs/highway/train_summary.json --datacard data/sim-highway-60k/datacard.json \
@@ -59,7 +60,8 @@ checkpoint-highway: setup
 checkpoint-urban: setup
 	$(BIN)/saml simulate --profile urban --scenes 16000 --seed 0 --out data/sim-urban-16k --workers 1 --quiet
 	OMP_NUM_THREADS=1 $(BIN)/saml train --data sim:data/sim-urban-16k --profile urban --epochs 1000 \
-	  --max-steps 8000 --max-minutes 110 --eval-every-samples 32000 --seed 0 --out runs/urban --quiet $(RESUME)
+	  --max-steps 8000 --max-minutes 110 --eval-every-samples 32000 --refit-mode-head 30 --seed 0 \
+	  --out runs/urban --quiet $(RESUME)
 	mkdir -p models/urban && cp runs/urban/best.pt models/urban/model.pt
 	$(BIN)/python -m model.training.card --checkpoint models/urban/model.pt --data sim:data/sim-urban-16k \
 	  --summary runs/urban/train_summary.json --datacard data/sim-urban-16k/datacard.json \
@@ -70,7 +72,8 @@ checkpoint-urban: setup
 # on the unseen groups 15-20.
 NGSIM_ALL  = commonroad:$(NGSIM_DIR)?train=1-20&val=13,14&test=15-20
 NGSIM_1_14 = commonroad:$(NGSIM_DIR)?train=1-14&val=13,14&test=15-20
-NGSIM_TUNE = --profile highway --init-from models/highway/model.pt --epochs 15 --batch-size 32 --seed 0 --quiet
+NGSIM_TUNE = --profile highway --init-from models/highway/model.pt --epochs 15 --batch-size 32 \
+	--refit-mode-head 30 --seed 0 --quiet
 checkpoint-highway-ngsim: setup
 	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_1_14)' $(NGSIM_TUNE) --out runs/highway-ngsim-1-14 $(RESUME)
 	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_ALL)' $(NGSIM_TUNE) --out runs/highway-ngsim $(RESUME)
