@@ -2,7 +2,7 @@
 
 Commands::
 
-    saml simulate --profile highway|urban --scenes N --seed S --out DIR
+    saml simulate --profile highway|urban | --preset NAME --scenes N --seed S --out DIR
     saml data stats SOURCE:PATH [--profile P] [--split S] [--json OUT]
     saml data plot  SOURCE:PATH [--index I] [--out PNG]
     saml data convert SOURCE:PATH --profile P --out DIR
@@ -39,9 +39,15 @@ def _write_json(obj: dict, path: str | None) -> None:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from model.data.sim import simulate
+    from model.data.sim.presets import load_preset
 
-    card = simulate(args.profile, args.scenes, args.seed, args.out, workers=args.workers,
-                    progress=not args.quiet)
+    preset = load_preset(args.preset) if args.preset else None
+    if preset and args.profile and args.profile != preset.profile:
+        raise ValueError(f"--preset {preset.name} is a {preset.profile} preset, not --profile {args.profile}")
+    profile = preset.profile if preset else (args.profile or "highway")
+    card = simulate(profile, args.scenes, args.seed, args.out, workers=args.workers,
+                    progress=not args.quiet, rates=preset.rates if preset else None,
+                    traffic=preset.traffic if preset else None, preset=preset.name if preset else None)
     md = Path(args.out) / "datacard.md"
     print(md.read_text() if md.is_file() else json.dumps(card, indent=2))
     return 0
@@ -298,7 +304,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="generate SUMO long-tail traffic windows as shards")
-    sim.add_argument("--profile", choices=["highway", "urban"], default="highway")
+    sim.add_argument("--profile", choices=["highway", "urban"], help="default: the preset's, else highway")
+    sim.add_argument("--preset", help="calibrated traffic (model/data/sim/presets/NAME.json), e.g. highway-us101")
     sim.add_argument("--scenes", type=int, required=True, help="number of target windows to write")
     sim.add_argument("--seed", type=int, default=0)
     sim.add_argument("--out", required=True, help="output shard folder")

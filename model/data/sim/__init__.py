@@ -13,7 +13,8 @@ waves), recorded at 0.1 s and cut into labelled windows at the profile's step.
 Modules: ``maps`` (networks and lane geometry), ``drivers`` (vTypes), ``demand`` (flows),
 ``events`` + ``injector`` (long tail), ``runner`` (one libsumo run), ``kinematics`` (SUMO state ->
 canonical), ``windows`` (recording -> samples + labels), ``settings``, ``datacard``,
-``simulate`` (processes, shards).
+``simulate`` (processes, shards), ``traffic`` + ``presets`` + ``calibrate`` (traffic fitted to
+recorded data, ``saml simulate --preset NAME``).
 """
 
 from model.data.sim.events import EVENT_KINDS, EventRates

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from model.data.sim.drivers import DISTRIBUTION_ID, vtype_distribution_xml
+from model.data.sim.traffic import TrafficParams
 from model.data.sim.maps import fringe_edges, read_net
 
 # (main line veh/h, ramp veh/h) ranges per highway regime.
@@ -57,19 +58,25 @@ class Demand:
     def veh_per_hour(self) -> float:
         return float(sum(f.veh_per_hour for f in self.flows))
 
-    def route_xml(self, end: float) -> str:
-        body = [vtype_distribution_xml(self.truck_share)]
+    def route_xml(self, end: float, traffic: TrafficParams = TrafficParams()) -> str:
+        body = [vtype_distribution_xml(self.truck_share, traffic.driver_types())]
         body += [f.to_xml(end) for f in sorted(self.flows, key=lambda f: f.id)]
         return "<routes>\n" + "\n".join(body) + "\n</routes>\n"
 
 
-def highway_demand(rng: np.random.Generator, congested_probability: float) -> Demand:
+def highway_demand(rng: np.random.Generator, congested_probability: float,
+                   traffic: TrafficParams = TrafficParams()) -> Demand:
+    """One highway run's flows; ``traffic`` scales the demand and may override the regime
+    shares (``congested_share`` replaces ``congested_probability``)."""
+    if traffic.congested_share is not None:
+        congested_probability = traffic.congested_share
     if rng.random() < congested_probability:
         regime = "congested"
     else:
-        regime = "free" if rng.random() < 0.45 else "dense"
+        regime = "free" if rng.random() < traffic.free_share else "dense"
     (m_lo, m_hi), (r_lo, r_hi) = HIGHWAY_REGIMES[regime]
-    main, ramp = rng.uniform(m_lo, m_hi), rng.uniform(r_lo, r_hi)
+    scale = traffic.demand_scale
+    main, ramp = rng.uniform(m_lo, m_hi) * scale, rng.uniform(r_lo, r_hi) * scale
     flows = (Flow("main", "main_up", "main_down", main, depart_lane="random"),
              Flow("ramp", "ramp", "main_down", ramp))
     return Demand("highway", regime, flows, truck_share=float(rng.uniform(0.05, 0.15)))

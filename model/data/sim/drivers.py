@@ -30,7 +30,7 @@ class DriverType:
     decel: float
     emergency_decel: float
     tau: float
-    speed_factor: str  # SUMO distribution, e.g. "normc(1.0,0.08,0.8,1.2)"
+    speed_factor: tuple[float, float, float, float]  # SUMO normc(mean, std, min, max)
     lc_speed_gain: float
     lc_cooperative: float
     lc_keep_right: float
@@ -47,7 +47,7 @@ class DriverType:
             "id": self.id, "probability": f"{probability:.4f}", "vClass": self.vclass,
             "carFollowModel": "IDM", "accel": self.accel, "decel": self.decel,
             "emergencyDecel": self.emergency_decel, "tau": self.tau, "sigma": self.sigma,
-            "sigmaStep": "1", "speedFactor": self.speed_factor,
+            "sigmaStep": "1", "speedFactor": "normc({:g},{:g},{:g},{:g})".format(*self.speed_factor),
             "lcSpeedGain": self.lc_speed_gain, "lcCooperative": self.lc_cooperative,
             "lcKeepRight": self.lc_keep_right, "lcAssertive": self.lc_assertive,
             "length": self.length, "width": self.width, "minGap": self.min_gap, **LATERAL,
@@ -60,25 +60,27 @@ class DriverType:
 
 DRIVER_TYPES: tuple[DriverType, ...] = (
     DriverType("normal", 0.55, accel=2.6, decel=4.5, emergency_decel=9.0, tau=1.4,
-               speed_factor="normc(1.0,0.08,0.8,1.2)", lc_speed_gain=1.0, lc_cooperative=1.0,
+               speed_factor=(1.0, 0.08, 0.8, 1.2), lc_speed_gain=1.0, lc_cooperative=1.0,
                lc_keep_right=1.0, lc_assertive=1.0, length=4.6, width=1.8),
     DriverType("aggressive", 0.15, accel=3.5, decel=6.0, emergency_decel=9.0, tau=0.9,
-               speed_factor="normc(1.1,0.06,0.95,1.25)", lc_speed_gain=3.0, lc_cooperative=0.3,
+               speed_factor=(1.1, 0.06, 0.95, 1.25), lc_speed_gain=3.0, lc_cooperative=0.3,
                lc_keep_right=0.3, lc_assertive=3.0, length=4.4, width=1.8, min_gap=1.5),
     DriverType("calm", 0.20, accel=1.8, decel=3.5, emergency_decel=9.0, tau=1.8,
-               speed_factor="normc(0.9,0.06,0.75,1.05)", lc_speed_gain=0.5, lc_cooperative=1.0,
+               speed_factor=(0.9, 0.06, 0.75, 1.05), lc_speed_gain=0.5, lc_cooperative=1.0,
                lc_keep_right=2.0, lc_assertive=0.7, length=4.8, width=1.85, min_gap=3.0),
     DriverType("truck", 0.10, accel=1.0, decel=3.5, emergency_decel=7.0, tau=1.8,
-               speed_factor="normc(1.0,0.05,0.9,1.1)", lc_speed_gain=0.5, lc_cooperative=1.0,
+               speed_factor=(1.0, 0.05, 0.9, 1.1), lc_speed_gain=0.5, lc_cooperative=1.0,
                lc_keep_right=3.0, lc_assertive=1.0, length=12.0, width=2.5, min_gap=3.0,
                max_speed=25.0, vclass="truck"),
 )
 DRIVER_TYPE_BY_ID: dict[str, DriverType] = {d.id: d for d in DRIVER_TYPES}
 
 
-def vtype_distribution_xml(truck_share: float | None = None) -> str:
-    """The ``<vTypeDistribution>`` element; ``truck_share`` rescales the truck probability."""
-    probs = {d.id: d.probability for d in DRIVER_TYPES}
+def vtype_distribution_xml(truck_share: float | None = None,
+                           types: tuple[DriverType, ...] = DRIVER_TYPES) -> str:
+    """The ``<vTypeDistribution>`` element of ``types``; ``truck_share`` rescales the truck
+    probability."""
+    probs = {d.id: d.probability for d in types}
     if truck_share is not None:
         if not 0.0 <= truck_share < 1.0:
             raise ValueError(f"truck_share must be in [0, 1), got {truck_share}")
@@ -86,6 +88,6 @@ def vtype_distribution_xml(truck_share: float | None = None) -> str:
         probs = {k: (truck_share if k == "truck" else p * (1 - truck_share) / others)
                  for k, p in probs.items()}
     lines = [f'    <vTypeDistribution id="{DISTRIBUTION_ID}">']
-    lines += [d.to_xml(probs[d.id]) for d in DRIVER_TYPES]
+    lines += [d.to_xml(probs[d.id]) for d in types]
     lines.append("    </vTypeDistribution>")
     return "\n".join(lines)

@@ -26,6 +26,7 @@ from model.data.sim.events import Eligibility, Event, EventRates
 from model.data.sim.injector import EventInjector
 from model.data.sim.kinematics import vehicle_kinematics
 from model.data.sim.maps import PROFILE_NETWORKS, network_path
+from model.data.sim.traffic import TrafficParams
 
 STEP_S = 0.1
 LANE_CHANGE_DURATION_S = 3.0
@@ -66,6 +67,7 @@ class RunSpec:
         duration_s: simulated seconds.
         rates: event rates.
         eligibility: insertion-transient crop used for event picking and window targets.
+        traffic: demand and driver calibration (defaults: the built-in traffic).
     """
 
     run: int
@@ -74,6 +76,7 @@ class RunSpec:
     duration_s: float
     rates: EventRates
     eligibility: Eligibility
+    traffic: TrafficParams = TrafficParams()
 
     @property
     def name(self) -> str:
@@ -172,7 +175,7 @@ def run_simulation(spec: RunSpec) -> RunRecording:
     tc = ts.constants
     rng = np.random.default_rng(spec.seed)
     network = choose_network(spec.profile, spec.seed)
-    demand = (highway_demand(rng, spec.rates.stop_and_go) if network == "highway"
+    demand = (highway_demand(rng, spec.rates.stop_and_go, spec.traffic) if network == "highway"
               else urban_demand(network, rng))
     injector = EventInjector(ts, spec.rates, spec.eligibility, rng,
                              red_lights=network != "highway", waves=demand.regime == "congested")
@@ -189,7 +192,7 @@ def run_simulation(spec: RunSpec) -> RunRecording:
     inject_every = int(round(INJECT_EVERY_S / STEP_S))
     with tempfile.TemporaryDirectory(prefix="saml-sim-") as tmp:
         routes = Path(tmp) / "routes.rou.xml"
-        routes.write_text(demand.route_xml(spec.duration_s))
+        routes.write_text(demand.route_xml(spec.duration_s, spec.traffic))
         ts.start(sumo_command(network_path(network), routes, spec))
         try:
             for k in range(1, n_steps + 1):

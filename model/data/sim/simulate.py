@@ -25,6 +25,7 @@ from model.data.sim.events import EVENT_KINDS, EventRates
 from model.data.sim.maps import PROFILE_NETWORKS
 from model.data.sim.runner import RunSpec, derive_seed, load_libsumo, run_simulation
 from model.data.sim.settings import SimConfig
+from model.data.sim.traffic import TrafficParams
 from model.data.sim.windows import LABEL_DEFINITIONS, RunWindows, WindowCutter
 
 MAX_EMPTY_RUNS = 3
@@ -95,7 +96,8 @@ def _clear_previous(out: Path) -> None:
 
 def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int = 2,
              progress: bool = True, rates: EventRates | None = None,
-             config: SimConfig | None = None) -> dict[str, Any]:
+             config: SimConfig | None = None, traffic: TrafficParams | None = None,
+             preset: str | None = None) -> dict[str, Any]:
     """Simulate ``scenes`` target windows of ``profile`` into the shard folder ``out``.
 
     Args:
@@ -107,6 +109,8 @@ def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int
         progress: show a progress bar and print the throughput.
         rates: long-tail event rates (defaults: ``EventRates()``).
         config: run and window settings (defaults: ``SimConfig.for_profile(profile)``).
+        traffic: demand and driver calibration (defaults: the built-in traffic).
+        preset: the name of the preset ``rates`` and ``traffic`` come from (recorded only).
     Returns:
         The data card (also written to ``out/datacard.json``).
     """
@@ -118,6 +122,7 @@ def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     rates = rates or EventRates()
+    traffic = traffic or TrafficParams()
     config = config or SimConfig.for_profile(profile)
     per_run = config.windows_per_run(scenes)
     out = Path(out)
@@ -126,7 +131,7 @@ def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int
 
     def job(r: int) -> RunJob:
         spec = RunSpec(r, derive_seed(seed, r), profile, config.duration_s, rates,
-                       config.eligibility)
+                       config.eligibility, traffic)
         return RunJob(spec, config, per_run)
 
     load_libsumo()  # fail here, not in a worker, when the 'sim' extra is missing
@@ -144,6 +149,7 @@ def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int
     seconds = time.perf_counter() - start
     meta = {"simulator": _sumo_version(), "event_rates": rates.to_dict(),
             "config": config.to_dict(), "windows_per_run": per_run,
+            "preset": preset, "traffic": traffic.to_dict(),
             "label_definitions": LABEL_DEFINITIONS}
     data_card = card.card(profile, seed, meta)
     writer.meta.update(without_timing(data_card))

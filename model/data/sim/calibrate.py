@@ -1,0 +1,170 @@
+"""Fit a simulation preset's traffic parameters to recorded traffic.
+
+Each trial simulates a short data set (``--runs`` SUMO runs of the profile's duration, ``--scenes``
+windows in all, the same seed in every trial so that trials differ by their parameters, not by
+their random draws) with one :class:`TrafficParams`, and scores it against the target data set
+with :mod:`model.data.compare`: the objective is the mean over the quantities of
+``W1 / std(target)``, so every quantity weighs the same whatever its unit. Optuna's TPE sampler
+proposes the parameters (the first trial is the built-in traffic, the reference every other
+trial is compared to). Event rates stay at the defaults (or those given), except the share of
+congested highway runs (``EventRates.stop_and_go``), searched as ``congested_share`` and written
+back into the preset's event rates.
+
+    python -m model.data.sim.calibrate --name highway-us101 --profile highway \\
+        --target 'commonroad:../shared/data/ngsim-us101-commonroad?groups=1-14' --trials 100
+
+writes ``model/data/sim/presets/NAME.json`` (the best parameters and how they were found) and a
+CSV of every trial (``--log``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from model.config import get_profile
+from model.data.compare import QUANTITIES, collect_quantities, compare_values
+from model.data.sim.events import EventRates
+from model.data.sim.presets import PRESET_DIR, Preset
+from model.data.sim.settings import SimConfig
+from model.data.sim.traffic import TrafficParams
+from model.data.sources import open_dataset
+
+# name -> (low, high, log scale)
+SEARCH_SPACE: dict[str, tuple[float, float, bool]] = {
+    "demand_scale": (0.6, 1.6, True),
+    "congested_share": (0.0, 0.9, False),
+    "free_share": (0.0, 0.8, False),
+    "speed_factor_mean": (0.6, 1.1, False),
+    "speed_factor_spread": (0.5, 3.0, True),
+    "tau_scale": (0.5, 1.5, True),
+    "accel_scale": (0.5, 1.5, True),
+    "decel_scale": (0.6, 1.5, True),
+    "lc_speed_gain_scale": (0.05, 2.0, True),
+    "lc_keep_right_scale": (0.05, 2.0, True),
+    "lc_assertive_scale": (0.3, 3.0, True),
+}
+HIGHWAY_ONLY = ("congested_share", "free_share", "demand_scale")
+
+
+def objective_of(sim: dict[str, np.ndarray], target: dict[str, np.ndarray]) -> tuple[float, dict[str, float]]:
+    """Mean over the quantities of ``W1 / std(target)`` and each quantity's ``W1`` (a quantity
+    that either side lacks counts as 1, i.e. one target std)."""
+    per_quantity, normalised = {}, []
+    for q in QUANTITIES:
+        a, b = sim[q.name], target[q.name]
+        w1 = compare_values(a, b)["w1"]
+        per_quantity[q.name] = w1
+        std = float(b.std()) if b.size else 0.0
+        normalised.append(w1 / std if np.isfinite(w1) and std > 0 else 1.0)
+    return float(np.mean(normalised)), per_quantity
+
+
+def simulate_quantities(profile: str, traffic: TrafficParams, rates: EventRates, scenes: int,
+                        runs: int, seed: int, workers: int) -> dict[str, np.ndarray]:
+    """Quantities of one short simulation with ``traffic`` (in a temporary folder)."""
+    from model.data.sim.simulate import simulate
+
+    config = replace(SimConfig.for_profile(profile), min_runs=runs)
+    with tempfile.TemporaryDirectory(prefix="saml-calib-") as tmp:
+        simulate(profile, scenes, seed, tmp, workers=workers, progress=False, rates=rates,
+                 config=config, traffic=traffic)
+        ds = open_dataset(f"sim:{tmp}", profile)
+        return collect_quantities(ds, get_profile(profile).dt)
+
+
+def search_space(profile: str) -> dict[str, tuple[float, float, bool]]:
+    if profile == "highway":
+        return dict(SEARCH_SPACE)
+    return {k: v for k, v in SEARCH_SPACE.items() if k not in HIGHWAY_ONLY}
+
+
+def calibrate(name: str, profile: str, target: str, trials: int, scenes: int = 300, runs: int = 6,
+              seed: int = 0, workers: int = 2, rates: EventRates | None = None,
+              log: str | Path | None = None, out_dir: str | Path = PRESET_DIR,
+              progress: bool = True,
+              simulate_fn: Callable[..., dict[str, np.ndarray]] = simulate_quantities) -> Preset:
+    """Run the search (module docstring) and write the preset; returns it."""
+    import optuna
+
+    rates = rates or EventRates()
+    target_q = collect_quantities(open_dataset(target, profile), get_profile(profile).dt)
+    space = search_space(profile)
+    rows: list[dict[str, Any]] = []
+    start = time.time()
+
+    def score(trial: "optuna.Trial") -> float:
+        params = {k: trial.suggest_float(k, lo, hi, log=log_scale) for k, (lo, hi, log_scale) in space.items()}
+        traffic = TrafficParams(**params)
+        value, w1 = objective_of(simulate_fn(profile, traffic, rates, scenes, runs, seed, workers), target_q)
+        rows.append({"trial": trial.number, "objective": round(value, 6), **params,
+                     **{f"w1_{k}": v for k, v in w1.items()}})
+        return value
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
+    default = TrafficParams().to_dict()
+    default["congested_share"] = rates.stop_and_go
+    study.enqueue_trial({k: default[k] for k in space})
+    study.optimize(score, n_trials=trials, show_progress_bar=progress)
+    best = TrafficParams(**study.best_params)
+    if best.congested_share is not None:  # stored where simulate reads it: the event rates
+        rates = replace(rates, stop_and_go=best.congested_share)
+        best = replace(best, congested_share=None)
+    if log:
+        _write_log(rows, log)
+    preset = Preset(name, profile, rates, best,
+                    description=f"{profile} traffic fitted to {target}",
+                    calibration={"target": target, "trials": trials, "scenes_per_trial": scenes,
+                                 "runs_per_trial": runs, "seed": seed,
+                                 "objective": "mean over quantities of W1 / std(target)",
+                                 "objective_default_traffic": rows[0]["objective"],
+                                 "objective_best": round(study.best_value, 6),
+                                 "best_trial": study.best_trial.number,
+                                 "seconds": round(time.time() - start, 1)})
+    preset.write(out_dir)
+    return preset
+
+
+def _write_log(rows: list[dict[str, Any]], path: str | Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--name", required=True, help="preset name (file stem)")
+    ap.add_argument("--profile", choices=["highway", "urban"], required=True)
+    ap.add_argument("--target", required=True, help="SOURCE:PATH of the recorded traffic to fit")
+    ap.add_argument("--trials", type=int, default=100)
+    ap.add_argument("--scenes", type=int, default=300, help="windows per trial")
+    ap.add_argument("--runs", type=int, default=6, help="SUMO runs per trial")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--log", help="CSV of every trial's parameters and distances")
+    ap.add_argument("--out-dir", default=str(PRESET_DIR))
+    ap.add_argument("--quiet", action="store_true")
+    args = ap.parse_args(argv)
+    preset = calibrate(args.name, args.profile, args.target, args.trials, args.scenes, args.runs,
+                       args.seed, args.workers, log=args.log, out_dir=args.out_dir,
+                       progress=not args.quiet)
+    c = preset.calibration
+    print(f"{preset.name}: objective {c['objective_default_traffic']:.4f} (built-in traffic) -> "
+          f"{c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}); "
+          f"wrote {Path(args.out_dir) / (preset.name + '.json')}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
