@@ -11,6 +11,9 @@ from model.data.shards import ShardWriter
 from model.scene import AgentTrack, Lane, Scene
 from model.transforms import build_sample
 
+# SAMLConfig overrides of a model small enough to train in a test
+SMALL_MODEL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
+
 
 def synthetic_scene(rng: np.random.Generator, i: int) -> Scene:
     """A 3-lane road with a target that cruises, brakes or changes lane, and 0-4 neighbours."""

@@ -5,9 +5,8 @@ from model.config import SAMLConfig, get_profile
 from model.lane_sharing import share_lane_segments, world_lane_points
 from model.saml import SAML
 from model.transforms import build_sample, collate
-from tests.synthetic import synthetic_scene
+from tests.synthetic import SMALL_MODEL, synthetic_scene
 
-SMALL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
 
 
 def _batch(n=12):
@@ -41,7 +40,7 @@ def test_copies_of_one_segment_are_shared_and_every_slot_maps_to_its_own_geometr
 def test_model_outputs_match_the_dense_path():
     torch.manual_seed(0)
     b = _batch()
-    net = SAML(SAMLConfig.for_profile("highway", **SMALL))
+    net = SAML(SAMLConfig.for_profile("highway", **SMALL_MODEL))
     net.setup_from_data([b])
     net.eval()
     dense = net(b)

@@ -7,7 +7,7 @@ from model.config import get_profile
 from model.data.compare import QUANTITIES, compare_datasets, compare_values
 from model.data.sources import SampleList
 from model.scene import AgentTrack, Lane, Scene
-from model.transforms import build_sample
+from model.transforms import Sample, build_sample
 from service.cli import main
 from tests.synthetic import write_synthetic_shards
 
@@ -17,7 +17,7 @@ LANES = [Lane(f"l{k}", [[-200.0, y], [400.0, y]]) for k, y in enumerate((-3.5, 0
 
 
 def window(i: int, speed: float, leader_gap: float | None = None, lane_change: bool = False,
-           follower_in_next_lane: float | None = None) -> "Sample":  # noqa: F821
+           follower_in_next_lane: float | None = None) -> Sample:
     """One target on a straight 3-lane road at ``speed``, optionally a leader ``leader_gap`` m
     (centre to centre) ahead at the same speed, a 3.5 m lane change to the left between 3 and
     6 s, and an agent ``follower_in_next_lane`` m behind in the left lane."""

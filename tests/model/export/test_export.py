@@ -14,9 +14,8 @@ from model.export.predictor import (
 from model.scene import AgentTrack, Lane, Scene
 from model.training.trainer import TrainConfig, train
 from model.transforms import collate
-from tests.synthetic import synthetic_scene, write_synthetic_shards
+from tests.synthetic import SMALL_MODEL, synthetic_scene, write_synthetic_shards
 
-SMALL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
 POS_TOL, PROB_TOL = 1e-4, 1e-5
 
 
@@ -25,7 +24,7 @@ def trained(tmp_path_factory):
     root = tmp_path_factory.mktemp("export")
     shards = write_synthetic_shards(root / "sim", n=96)
     train(TrainConfig(data=[f"sim:{shards}"], out=str(root / "run"), epochs=1, batch_size=16, max_steps=4,
-                      progress=False, model_overrides=SMALL))
+                      progress=False, model_overrides=SMALL_MODEL))
     ckpt = root / "run" / "best.pt"
     export_onnx(ckpt, root / "m.onnx")
     export_torchscript(ckpt, root / "m.ts")
@@ -200,7 +199,7 @@ def test_manifest_carries_constants_and_refuses_tampering(trained, tmp_path):
 def test_every_ablation_exports_and_matches(tmp_path, ablation):
     shards = write_synthetic_shards(tmp_path / "sim", n=48)
     train(TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "run"), epochs=1, batch_size=16, max_steps=1,
-                      progress=False, ablation=ablation, model_overrides=SMALL))
+                      progress=False, ablation=ablation, model_overrides=SMALL_MODEL))
     ckpt = tmp_path / "run" / "best.pt"
     export_onnx(ckpt, tmp_path / "m.onnx", roles=("full",))
     ref = Predictor.from_checkpoint(ckpt, lane_cache=False)

@@ -7,16 +7,15 @@ from model.training.bench_train import run_bench_train
 from model.training.trainer import TrainConfig, build_training, collate_trimmed
 from model.saml.losses import saml_loss
 from model.transforms import collate
-from tests.synthetic import write_synthetic_shards
+from tests.synthetic import SMALL_MODEL, write_synthetic_shards
 
-SMALL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
 
 
 def test_bench_train_reports_the_spec_keys(tmp_path):
     shards = write_synthetic_shards(tmp_path / "sim", n=80)
     out = tmp_path / "bench.json"
     res = run_bench_train([f"sim:{shards}"], "highway", batch_size=8, steps=3, warmup=1,
-                          threads=1, json_out=str(out), model_overrides=SMALL)
+                          threads=1, json_out=str(out), model_overrides=SMALL_MODEL)
     assert json.loads(out.read_text()) == res
     assert set(res["stages"]) == {"data_ms", "forward_ms", "loss_ms", "backward_ms", "optimizer_ms"}
     assert res["batch_size"] == 8 and res["threads"] == 1 and res["steps"] == 3
@@ -28,7 +27,7 @@ def test_training_batches_give_the_same_loss_and_gradients_as_padded_ones(tmp_pa
     rows skipped by the GRUs, shared lane segments) change the work, not the numbers."""
     shards = write_synthetic_shards(tmp_path / "sim", n=64)
     run = build_training(TrainConfig(data=[f"sim:{shards}"], batch_size=16, progress=False,
-                                     val_max_samples=0, model_overrides=SMALL))
+                                     val_max_samples=0, model_overrides=SMALL_MODEL))
     samples = [run.train_ds[i] for i in range(16)]
     run.net.eval()  # posterior means: no sampling noise between the two passes
 
@@ -57,7 +56,7 @@ def test_size_grouped_batches_visit_every_row_once_and_pad_less(tmp_path):
 
     shards = write_synthetic_shards(tmp_path / "sim", n=96)
     run = build_training(TrainConfig(data=[f"sim:{shards}"], batch_size=8, progress=False,
-                                     val_max_samples=0, model_overrides=SMALL, group_by_size=True))
+                                     val_max_samples=0, model_overrides=SMALL_MODEL, group_by_size=True))
     assert isinstance(run.sampler, SizeGroupedSampler)
     rows = list(run.sampler)
     assert sorted(rows) == list(range(len(run.train_ds)))

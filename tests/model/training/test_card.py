@@ -3,16 +3,15 @@ import json
 from model.training.card import format_card, write_card
 from model.training.checkpoint import read_checkpoint
 from model.training.trainer import TrainConfig, train
-from tests.synthetic import write_synthetic_shards
+from tests.synthetic import SMALL_MODEL, write_synthetic_shards
 
-SMALL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
 
 
 def test_card_scores_test_real_and_heldout_data_beside_cv(tmp_path):
     shards = write_synthetic_shards(tmp_path / "sim", n=80)
     run = tmp_path / "run"
     train(TrainConfig(data=[f"sim:{shards}"], out=str(run), epochs=1, batch_size=16, warmup_steps=2,
-                      progress=False, model_overrides=SMALL, eval_every_samples=32))
+                      progress=False, model_overrides=SMALL_MODEL, eval_every_samples=32))
     ckpt = run / "best.pt"
     card = write_card(ckpt, f"sim:{shards}", str(run / "train_summary.json"), None, "make x",
                       real=[f"sim:{shards}@all"], heldout=[f"{ckpt}=sim:{shards}"])

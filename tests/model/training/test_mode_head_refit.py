@@ -5,21 +5,15 @@ from model.data.sources import open_dataset
 from model.training.checkpoint import load_checkpoint, read_checkpoint
 from model.training.mode_head_refit import RefitConfig, decoder_inputs, refit_mode_head, top1_ade
 from model.training.trainer import TrainConfig, train
-from tests.synthetic import write_synthetic_shards
+from tests.synthetic import SMALL_MODEL
 
-SMALL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
-
-
-@pytest.fixture(scope="module")
-def shards(tmp_path_factory):
-    return write_synthetic_shards(tmp_path_factory.mktemp("syn") / "sim", n=120)
 
 
 @pytest.fixture(scope="module")
 def trained(shards, tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
     tc = TrainConfig(data=[f"sim:{shards}"], out=str(out), epochs=2, batch_size=16, warmup_steps=2,
-                     progress=False, model_overrides=SMALL)
+                     progress=False, model_overrides=SMALL_MODEL)
     train(tc)
     return out
 
@@ -59,7 +53,7 @@ def test_the_refit_learns_the_winner_takes_all_label_on_its_own_features(trained
 
 def test_train_refits_best_pt_and_records_it(shards, tmp_path):
     tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path), epochs=2, batch_size=16,
-                     warmup_steps=2, progress=False, model_overrides=SMALL, refit_mode_head_epochs=20)
+                     warmup_steps=2, progress=False, model_overrides=SMALL_MODEL, refit_mode_head_epochs=20)
     summary = train(tc)
     refit = summary["mode_head_refit"]
     assert refit["epochs"] == 20 and refit["train_windows"] == summary["data"]["num_train"]

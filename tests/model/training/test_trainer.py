@@ -8,21 +8,15 @@ import torch
 from model.training.checkpoint import CheckpointError, load_checkpoint, read_checkpoint
 from model.training.evaluate import evaluate
 from model.training.trainer import TrainConfig, train
-from tests.synthetic import write_synthetic_shards
+from tests.synthetic import SMALL_MODEL
 
-SMALL = {"d_model": 32, "btp_hidden": 32, "btp_latent": 16}
-
-
-@pytest.fixture(scope="module")
-def shards(tmp_path_factory):
-    return write_synthetic_shards(tmp_path_factory.mktemp("syn") / "sim", n=120)
 
 
 @pytest.fixture(scope="module")
 def run(shards, tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
     tc = TrainConfig(data=[f"sim:{shards}"], out=str(out), epochs=2, batch_size=16, warmup_steps=2,
-                     progress=False, model_overrides=SMALL)
+                     progress=False, model_overrides=SMALL_MODEL)
     return out, train(tc)
 
 
@@ -70,7 +64,7 @@ def test_resume_continues_from_last(shards, run, tmp_path):
     import shutil
     shutil.copytree(out, tmp_path / "r")
     tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "r"), epochs=3, batch_size=16,
-                     warmup_steps=2, progress=False, resume=True, model_overrides=SMALL)
+                     warmup_steps=2, progress=False, resume=True, model_overrides=SMALL_MODEL)
     s2 = train(tc)
     assert s2["steps"] == summary["steps"] + 84 // 16 and s2["epochs_done"] == 3
 
@@ -103,7 +97,7 @@ def test_evaluate_reports_mode_calibration(run, shards):
 
 def test_learning_curve_rows_every_n_samples(shards, tmp_path):
     tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path), epochs=2, batch_size=16,
-                     warmup_steps=2, progress=False, model_overrides=SMALL, eval_every_samples=64)
+                     warmup_steps=2, progress=False, model_overrides=SMALL_MODEL, eval_every_samples=64)
     summary = train(tc)
     rows = list(csv.DictReader(open(tmp_path / "val.csv")))
     steps_per_epoch = summary["data"]["num_train"] // 16
