@@ -65,7 +65,8 @@ checkpoint-urban: setup
 	mkdir -p models/urban && cp runs/urban/best.pt models/urban/model.pt
 	$(BIN)/python -m model.training.card --checkpoint models/urban/model.pt --data sim:data/sim-urban-16k \
 	  --summary runs/urban/train_summary.json --datacard data/sim-urban-16k/datacard.json \
-	  --command "make checkpoint-urban" $(if $(wildcard $(LANKERSHIM_DIR)),--real commonroad:$(LANKERSHIM_DIR)@all)
+	  --command "make checkpoint-urban" $(if $(wildcard $(LANKERSHIM_DIR)),--real commonroad:$(LANKERSHIM_DIR)@all \
+	  --real 'commonroad:$(LANKERSHIM_DIR)?slices=23-26@all')
 
 # The highway checkpoint fine-tuned on every group of the real NGSIM US-101 data (for planners on
 # real US highways). Its card also reports the same recipe trained on groups 1-14 only, scored

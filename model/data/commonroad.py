@@ -34,6 +34,10 @@ as keyword arguments or in the path's query string::
     load_scenes("DIR", profile, groups=range(1, 15))        # restrict to these groups
     load_scenes("DIR?groups=1-14", profile, split="train")    # intersected with the split rule
     load_scenes("DIR?train=1-14&val=13,14&test=15-20", profile, split="test")  # own split lists
+    load_scenes("DIR?slices=23-26", profile)                 # only these files of each group
+
+A *slice* is a file's config number (``USA_Lanker-2_<slice>_T-1``: NGSIM Lankershim is one
+recording group cut into 26 consecutive slices).
 
 ``path`` may be a folder (every ``*.xml`` in it) or one file. Corrupt or truncated XML raises a
 ``ValueError`` naming the file and line; a missing element or attribute raises one naming the
@@ -517,9 +521,9 @@ def split_path(path: str | Path) -> tuple[Path, dict[str, list[int]]]:
             if not item:
                 continue
             key, eq, value = item.partition("=")
-            if not eq or key not in ("groups",) + SPLIT_NAMES:
-                raise ValueError(f"{text}: unknown option {item!r}; use groups=, train=, val=, "
-                                 "test= with group lists like 1-12,15")
+            if not eq or key not in ("groups", "slices") + SPLIT_NAMES:
+                raise ValueError(f"{text}: unknown option {item!r}; use groups=, slices=, train=, "
+                                 "val=, test= with lists like 1-12,15")
             options[key] = parse_groups(value)
     return Path(base), options
 
@@ -561,10 +565,11 @@ def load_recordings(path: str | Path, split: str | None = None,
     from_query = {k: v for k, v in options.items() if k in SPLIT_NAMES}
     split_groups = {**from_query, **(split_groups or {})}
     chosen = selected_groups(split, groups, split_groups)
+    slices = set(options["slices"]) if "slices" in options else None
     by_group: dict[tuple[str, int], list[CommonRoadScenario]] = {}
     for f in scenario_files(base):
-        location, group, _ = parse_benchmark_id(f.stem)
-        if chosen is not None and group not in chosen:
+        location, group, config = parse_benchmark_id(f.stem)
+        if (chosen is not None and group not in chosen) or (slices is not None and config not in slices):
             continue
         by_group.setdefault((location, group), []).append(parse_scenario(f))
     recordings: list[Recording] = []

@@ -236,6 +236,19 @@ def test_explicit_groups_by_kwarg_and_path_query(tmp_path):
     assert cr.parse_groups("1-3, 7,9-10") == [1, 2, 3, 7, 9, 10]
 
 
+def test_slices_select_files_of_a_group_by_their_config_number(tmp_path):
+    for config in (1, 2, 3):
+        shutil.copy(FILE, tmp_path / f"USA_US101-4_{config}_T-1.xml")
+
+    def files(path):
+        return sorted(p.name for r in cr.load_recordings(path) for p in r.files)
+
+    assert files(tmp_path) == [f"USA_US101-4_{c}_T-1.xml" for c in (1, 2, 3)]
+    assert files(f"{tmp_path}?slices=2-3") == ["USA_US101-4_2_T-1.xml", "USA_US101-4_3_T-1.xml"]
+    assert files(f"{tmp_path}?slices=1&groups=4") == ["USA_US101-4_1_T-1.xml"]
+    assert files(f"{tmp_path}?slices=9") == []
+
+
 @pytest.mark.parametrize("query, message", [
     ("?groups=a-b", "not N or N-M"), ("?groups=5-2", "range '5-2' is empty"),
     ("?colour=red", "unknown option"),
