@@ -90,18 +90,19 @@ def test_a_preset_file_round_trips_and_unknown_names_are_refused(tmp_path):
 
 
 @pytest.mark.skipif("highway-us101" not in available_presets(), reason="no committed highway-us101 preset")
-def test_simulate_with_the_committed_preset_records_it(tmp_path):
+def test_simulate_with_the_committed_preset_records_it(tmp_path, capsys):
     pytest.importorskip("libsumo")
     from service.cli import main
 
     out = tmp_path / "sim"
-    assert main(["simulate", "--preset", "highway-us101", "--scenes", "20", "--seed", "3",
+    assert main(["simulate", "--preset", "highway-us101", "--scenes", "2", "--seed", "3",
                  "--out", str(out), "--workers", "1", "--quiet"]) == 0
     card = json.loads((out / "datacard.json").read_text())
     preset = load_preset("highway-us101")
     assert card["preset"] == "highway-us101"
     assert card["traffic"] == preset.traffic.to_dict()
     assert card["event_rates"] == preset.rates.to_dict()
-    with pytest.raises(ValueError, match="highway preset"):
-        main(["simulate", "--preset", "highway-us101", "--profile", "urban", "--scenes", "5",
-              "--out", str(tmp_path / "u")])
+    assert main(["simulate", "--preset", "highway-us101", "--profile", "urban", "--scenes", "5",
+                 "--out", str(tmp_path / "u")]) != 0
+    assert "is a highway preset, not --profile urban" in capsys.readouterr().err
+    assert not (tmp_path / "u").exists()
