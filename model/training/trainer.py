@@ -7,6 +7,8 @@ memory initialisation). Then Adam (outer lr ``cfg.lr`` = 5e-4; the MAML inner lr
 clipping at ``cfg.grad_clip``, fixed seeds. Every loss term is logged per step to
 ``metrics.csv`` (and TensorBoard when installed); ``last.pt`` is written every epoch and
 ``best.pt`` whenever the validation minADE improves; ``--resume`` continues from ``last.pt``.
+With ``refit_mode_head_epochs`` the run ends by refitting ``best.pt``'s mode head on frozen
+features (``model.training.mode_head_refit``).
 
 Run directory::
 
