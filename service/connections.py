@@ -11,9 +11,13 @@ reading, is held for ever. ``GuardedH11Protocol`` adds
 - a lingering close: when a response is complete while the client is still sending its body (an
   early 413, 415, 422 or 503), the rest is discarded as raw bytes, not parsed by h11 (four 8.3 MB
   bodies refused on their agent count cost the server 20-30 ms of CPU this way, 50-70 ms parsed
-  and dropped by h11); the write side is shut after the answer (the client reads it, then EOF: it
-  cannot reuse the connection), and the connection is closed when the client ends it or
-  ``drain_timeout_s`` later.
+  and dropped by h11); the write side is shut after the answer (the client reads it, then EOF),
+  and the connection is closed when the client ends it or ``drain_timeout_s`` later. Such an
+  answer carries ``Connection: close`` (``CloseUnreadBodies``), so that a client's connection
+  pool never sends its next request on the half-closed connection; uvicorn closes at once after
+  a ``Connection: close`` answer, which with body bytes still arriving would reset the
+  connection before the client read the answer, so the request cycle sees the transport through
+  ``_LingeringTransport``, whose ``close`` lingers instead.
 
 The body of a request being read is the REST adapter's (``http_body_timeout_s``, 408). Closes are
 counted in ``saml_connections_closed_total{reason}``.
@@ -32,6 +36,62 @@ from service.observability import ServiceMetrics
 
 def _raw_response(status: str, extra_headers: str = "") -> bytes:
     return (f"HTTP/1.1 {status}\r\n{extra_headers}Connection: close\r\nContent-Length: 0\r\n\r\n").encode()
+
+
+class _LingeringTransport:
+    """The transport as uvicorn's request cycle sees it: ``close()`` while the client is still
+    sending the body of the request just answered starts the lingering close; everything else is
+    the transport's own."""
+
+    def __init__(self, transport: asyncio.Transport, protocol: "GuardedH11Protocol") -> None:
+        self._transport, self._protocol = transport, protocol
+
+    def close(self) -> None:
+        p = self._protocol
+        if p.conn.their_state is h11.SEND_BODY and not p._discarding and not self._transport.is_closing():
+            p._linger()
+        else:
+            self._transport.close()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._transport, name)
+
+
+class CloseUnreadBodies:
+    """ASGI middleware: an answer that starts before the request's body has been read to its end
+    gets ``Connection: close`` (the server will not read the rest; see the module docstring)."""
+
+    def __init__(self, app: Any) -> None:
+        self.app = app
+
+    async def __call__(self, scope: dict, receive: Callable, send: Callable) -> None:
+        if scope["type"] != "http" or not _has_body(scope):
+            await self.app(scope, receive, send)
+            return
+        body_done = False
+
+        async def receive_tracked() -> dict:
+            nonlocal body_done
+            message = await receive()
+            if message["type"] != "http.request" or not message.get("more_body", False):
+                body_done = True
+            return message
+
+        async def send_marked(message: dict) -> None:
+            if message["type"] == "http.response.start" and not body_done:
+                headers = list(message.get("headers", []))
+                if not any(name.lower() == b"connection" for name, _ in headers):
+                    message = {**message, "headers": [*headers, (b"connection", b"close")]}
+            await send(message)
+
+        await self.app(scope, receive_tracked, send_marked)
+
+
+def _has_body(scope: dict) -> bool:
+    for name, value in scope.get("headers", []):
+        if name == b"transfer-encoding" or (name == b"content-length" and value.strip() not in (b"", b"0")):
+            return True
+    return False
 
 
 class GuardedH11Protocol(H11Protocol):
@@ -55,6 +115,7 @@ class GuardedH11Protocol(H11Protocol):
             self._refuse(transport)
             return
         super().connection_made(transport)
+        self.transport = _LingeringTransport(transport, self)  # type: ignore[assignment]
         self._header_timer = self._later(self.header_timeout_s, self._header_timeout)
 
     def data_received(self, data: bytes) -> None:
@@ -69,7 +130,9 @@ class GuardedH11Protocol(H11Protocol):
 
     def on_response_complete(self) -> None:
         super().on_response_complete()
-        if self.conn.their_state is h11.SEND_BODY and not self.transport.is_closing():
+        if self._discarding:  # lingering since the answer's close(): only the drain timer ends it
+            self._unset_keepalive_if_required()
+        elif self.conn.their_state is h11.SEND_BODY and not self.transport.is_closing():
             self._linger()
 
     # ---- the limits -----------------------------------------------------------------------------
@@ -84,6 +147,8 @@ class GuardedH11Protocol(H11Protocol):
     def _linger(self) -> None:
         """Answered before the body's end: discard the rest unparsed, shut the write side after
         the answer, close at ``drain_timeout_s`` at the latest."""
+        if self._discarding:
+            return
         self._discarding = True
         self._unset_keepalive_if_required()
         if self.transport.can_write_eof():

@@ -28,6 +28,7 @@ from starlette.requests import ClientDisconnect
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 import model as _model_pkg
+from service.connections import CloseUnreadBodies
 from service.dataplane import (DataPlane, DeadlineExceeded, ModelUnavailable, Overloaded, ServiceError,
                                new_error_id)
 from service.observability import CONTENT_TYPE_LATEST, Stopwatch
@@ -221,6 +222,7 @@ def create_app(dataplane: DataPlane) -> FastAPI:
                     "ready, an overloaded server, a call past its deadline or a failing model 503.")
     app.state.dataplane = dataplane
     app.state.body_budget = budget
+    app.add_middleware(CloseUnreadBodies)
     app.add_middleware(MetricsMiddleware, dataplane=dataplane)
 
     @app.exception_handler(UnsupportedMediaType)

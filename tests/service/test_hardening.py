@@ -169,6 +169,17 @@ def test_more_values_than_a_valid_request_holds_are_refused_unparsed(hardened):
     assert r.json()["detail"][0]["field"] == "body" and "JSON values" in r.json()["detail"][0]["message"]
 
 
+def test_an_answer_before_the_body_ends_closes_the_connection_and_the_pool_goes_on(hardened):
+    """The early 422 says ``Connection: close`` (the rest of the body is never read), so the
+    client's pool opens a new connection for the next request instead of reusing the half-closed
+    one; a request read to its end keeps its connection."""
+    for _ in range(5):
+        r = post(hardened, minimal_agents(10_000))
+        assert r.status_code == 422 and r.headers["connection"] == "close"
+        ok = post(hardened, highway_request())
+        assert ok.status_code == 200 and ok.headers.get("connection") != "close"
+
+
 def test_grpc_request_with_too_many_agents_is_refused_on_its_count(hardened):
     msg = pb.PredictRequest(agents=[pb.Agent(id=str(i), type="vehicle", t=[0.0], x=[0.0], y=[0.0])
                                     for i in range(5_000)])
