@@ -322,17 +322,19 @@ def test_stream_caps_per_peer_and_idle_streams_are_closed(hardened):
     async def scenario():
         async with grpc.aio.insecure_channel(hardened.grpc_target, options=GRPC_OPTIONS) as channel:
             stub = pb_grpc.MotionForecasterStub(channel)
-            calls = [stub.StreamPredict(timeout=30) for _ in range(PER_PEER_STREAMS + 2)]
             outcomes, answered = [], []
-            for call in calls:
-                try:
-                    await call.write(frame(0))
-                    await call.read()
-                    outcomes.append("answered")
-                    answered.append(call)
-                except (grpc.aio.AioRpcError, asyncio.InvalidStateError):  # refused: ended before the write
-                    outcomes.append((await call.code()).name)
-                    assert dict(await call.trailing_metadata())["retry-after"] == "1"
+            for _ in range(PER_PEER_STREAMS):
+                call = stub.StreamPredict(timeout=30)
+                await call.write(frame(0))
+                await call.read()
+                outcomes.append("answered")
+                answered.append(call)
+            # past the quota: refused when the stream opens. No frame is written: a write racing
+            # the refusal is reported by the client library as INTERNAL, not as the server's status.
+            for _ in range(2):
+                call = stub.StreamPredict(timeout=30)
+                outcomes.append((await call.code()).name)
+                assert dict(await call.trailing_metadata())["retry-after"] == "1"
             open_now = metrics(hardened).value("saml_active_streams")
             t0 = time.monotonic()
             ended = []
