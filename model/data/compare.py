@@ -121,10 +121,7 @@ def window_quantities(a: dict[str, np.ndarray], dt: float) -> dict[str, np.ndarr
     headway = np.where(moving, gap / np.maximum(v, MIN_SPEED_MPS), np.nan)
     closing = v - lead_vx
     ttc = np.where(closing > 0.1, gap / np.where(closing > 0.1, closing, 1.0), np.nan)
-    pos = np.concatenate([a["hist"][:, 0, :, 0:2], a["fut"]], axis=1).astype(np.float64)
-    valid = np.concatenate([a["hist_mask"][:, 0], a["fut_mask"]], axis=1).astype(bool)
-    step = np.linalg.norm(np.diff(pos, axis=1), axis=-1)
-    km = np.where(valid[:, 1:] & valid[:, :-1], step, 0.0).sum(axis=1) / 1000.0
+    km = k["distance_m"] / 1000.0
     return {
         "speed": speed.ravel(),
         "accel_lon": k["accel"].ravel(),

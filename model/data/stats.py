@@ -90,8 +90,8 @@ def window_kinematics(a: dict[str, np.ndarray], dt: float) -> dict[str, np.ndarr
     """Per-window flags and per-step kinematics of the target.
 
     Returns a dict with ``hard_brake``, ``lane_change``, ``stop_and_go`` ``[N]`` bool,
-    ``lateral_m`` ``[N]``, and NaN-padded per-step arrays ``speed``, ``accel``, ``jerk``,
-    ``yaw_rate`` ``[N, S]``.
+    ``lateral_m`` and ``distance_m`` (driven over the window) ``[N]``, and NaN-padded per-step
+    arrays ``speed``, ``accel``, ``jerk``, ``yaw_rate`` ``[N, S]``.
     """
     pos = np.concatenate([a["hist"][:, 0, :, 0:2], a["fut"]], axis=1).astype(np.float64)
     valid = np.concatenate([a["hist_mask"][:, 0], a["fut_mask"]], axis=1).astype(bool)
@@ -121,6 +121,7 @@ def window_kinematics(a: dict[str, np.ndarray], dt: float) -> dict[str, np.ndarr
         "lane_change": np.abs(lateral) >= LANE_CHANGE_M,
         "stop_and_go": (vmin <= STOP_MAX_SPEED) & (vmax - vmin >= STOP_GO_RANGE),
         "lateral_m": lateral,
+        "distance_m": np.where(dvalid, np.linalg.norm(disp, axis=-1), 0.0).sum(axis=1),
         "speed": speed, "accel": accel, "jerk": jerk, "yaw_rate": yaw,
     }
 

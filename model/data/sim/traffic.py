@@ -66,10 +66,6 @@ class TrafficParams:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
-    @property
-    def is_default(self) -> bool:
-        return self == TrafficParams()
-
     def driver_type(self, d: DriverType) -> DriverType:
         """``d`` with this calibration's factors applied."""
         mean, std, lo, hi = d.speed_factor
