@@ -18,6 +18,11 @@ head forecasts it exactly.
 The GRU runs over a fixed learned step-embedding sequence (one per future step, concatenated with
 ``F_v``) from an initial state derived from ``F_v``: one GRU call with static length ``Tf``,
 exportable to ONNX / TorchScript with a dynamic batch.
+
+Training speed (``factor_gru_input``, eager training only): the GRU's input projection of
+``[e_t ; F_v]`` is ``W_e e_t + W_f F_v``, so it is computed from ``Tf`` step embeddings and ``B*K``
+features instead of ``B*K*Tf`` concatenated rows, and the recurrence runs as a loop over the
+same weights (``factored_gru``). The same function, less work; traces and eval use ``nn.GRU``.
 """
 
 from __future__ import annotations
@@ -60,16 +65,39 @@ class MultimodalDecoder(nn.Module):
         self.mode_head = nn.Sequential(nn.Linear(d, d), nn.ReLU(), nn.Linear(d, 1, bias=False))
         nn.init.normal_(self.offset_head[-1].weight, std=OFFSET_INIT_STD)
         nn.init.zeros_(self.offset_head[-1].bias)
+        self.factor_gru_input = True  # eager training only: see the module docstring
+
+    def factored_gru(self, flat: Tensor, h0: Tensor) -> Tensor:
+        """``nn.GRU`` over ``[step_embedding[t] ; flat]`` from ``h0``, with the input projection
+        split between its two halves: ``flat [N, D]``, ``h0 [N, D]`` -> outputs ``[N, Tf, D]``."""
+        d = self.d_model
+        w_ih, w_hh = self.gru.weight_ih_l0, self.gru.weight_hh_l0
+        gates_step = self.step_embedding @ w_ih[:, :d].t()  # [Tf, 3D]
+        gates_flat = torch.addmm(self.gru.bias_ih_l0, flat, w_ih[:, d:].t())  # [N, 3D]
+        h, outputs = h0, []
+        for t in range(self.future_steps):
+            x_r, x_z, x_n = (gates_flat + gates_step[t]).chunk(3, dim=1)
+            h_r, h_z, h_n = torch.addmm(self.gru.bias_hh_l0, h, w_hh.t()).chunk(3, dim=1)
+            r = torch.sigmoid(x_r + h_r)
+            z = torch.sigmoid(x_z + h_z)
+            n = torch.tanh(x_n + r * h_n)
+            h = n + z * (h - n)  # (1 - z) * n + z * h
+            outputs.append(h)
+        return torch.stack(outputs, dim=1)
 
     def offsets_and_scales(self, f_v: Tensor) -> tuple[Tensor, Tensor]:
         """``F_v [B, K, D]`` -> (offsets ``[B, K, Tf, 2]`` metres from the CV prior, Laplace
         scales ``[B, K, Tf, 2]`` metres)."""
         k, tf = self.num_modes, self.future_steps  # ints: constant reshapes in the exported graph
         flat = f_v.flatten(0, 1)  # [B*K, D]
-        x = torch.cat([self.step_embedding[None].expand(flat.shape[0], tf, self.d_model),
-                       flat[:, None].expand(-1, tf, -1)], -1)
-        h0 = self.init_state(flat)[None]  # [1, B*K, D]
-        out, _ = self.gru(x, h0)  # [B*K, Tf, D]
+        h0 = self.init_state(flat)  # [B*K, D]
+        if (self.factor_gru_input and self.training and not torch.jit.is_tracing()
+                and not torch.jit.is_scripting()):
+            out = self.factored_gru(flat, h0)  # [B*K, Tf, D]
+        else:
+            x = torch.cat([self.step_embedding[None].expand(flat.shape[0], tf, self.d_model),
+                           flat[:, None].expand(-1, tf, -1)], -1)
+            out, _ = self.gru(x, h0[None])  # [B*K, Tf, D]
         velocity_residual = self.offset_head(out).reshape(-1, k, tf, 2)  # [B, K, Tf, 2] m/s
         offsets = torch.cumsum(velocity_residual, dim=2) * self.dt
         scales = F.softplus(self.scale_head(out)).reshape(-1, k, tf, 2) + MIN_SCALE

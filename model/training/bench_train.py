@@ -34,7 +34,8 @@ import torch
 from model.training.trainer import STAGES, TrainConfig, build_training
 
 
-LEVERS = ("precompute_tail_metrics", "trim_padding", "share_lanes", "skip_padded_rows")
+LEVERS = ("precompute_tail_metrics", "trim_padding", "share_lanes", "skip_padded_rows",
+          "factor_gru_input")
 
 
 def run_bench_train(data: list[str], profile: str, batch_size: int | None = None, steps: int = 10,

@@ -76,6 +76,7 @@ class TrainConfig:
     trim_padding: bool = True  # batches cut to their largest scene
     share_lanes: bool = True  # each distinct lane segment of a batch encoded once
     skip_padded_rows: bool = True  # the neighbour and lane GRUs run over existing rows only
+    factor_gru_input: bool = True  # the decoder GRU's input projection split (step / F_v halves)
     group_by_size: bool = False  # batches of scenes with similar neighbour counts (less padding)
     # after the schedule: refit the mode head of best.pt on frozen features (0: off); see
     # model.training.mode_head_refit
@@ -377,7 +378,8 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
 
     cfg, net = _build_model(tc)
     net.encoder.skip_padded_rows = tc.skip_padded_rows
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    net.decoder.factor_gru_input = tc.factor_gru_input
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     steps_per_epoch = max(1, len(train_ds) // (batch_size * world))
     total_steps = tc.max_steps or steps_per_epoch * tc.epochs
     sched = torch.optim.lr_scheduler.LambdaLR(opt, _lr_lambda(tc, total_steps))

@@ -65,3 +65,22 @@ def test_gradients_reach_every_decoder_parameter():
         assert p.grad is not None and torch.isfinite(p.grad).all(), name
         assert p.grad.abs().sum() > 0, name
     assert torch.isfinite(f_v.grad).all()
+
+
+def test_factored_gru_input_gives_the_gru_outputs_and_gradients():
+    """The training path (input projection split between step embedding and F_v, loop over the
+    same weights) computes what ``nn.GRU`` on the concatenated input computes, gradients too."""
+    dec = _decoder(5).double().train()
+    f_v = torch.randn(3, 6, 64, dtype=torch.float64, requires_grad=True)
+    params = [p for n, p in dec.named_parameters() if not n.startswith("mode_head")]
+    results = []
+    for factored in (True, False):
+        dec.factor_gru_input = factored
+        offsets, scales = dec.offsets_and_scales(f_v)
+        loss = (offsets.sin() * scales).sum()
+        results.append((offsets, scales, torch.autograd.grad(loss, [f_v, *params])))
+    (o1, s1, g1), (o2, s2, g2) = results
+    torch.testing.assert_close(o1, o2, rtol=0, atol=1e-12)
+    torch.testing.assert_close(s1, s2, rtol=0, atol=1e-12)
+    for a, b in zip(g1, g2):
+        torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-10)
