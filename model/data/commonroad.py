@@ -37,7 +37,19 @@ as keyword arguments or in the path's query string::
     load_scenes("DIR?slices=23-26", profile)                 # only these files of each group
 
 A *slice* is a file's config number (``USA_Lanker-2_<slice>_T-1``: NGSIM Lankershim is one
-recording group cut into 26 consecutive slices).
+recording group cut into 26 consecutive slices). With ``split_by=slice`` the split lists name
+slices instead of groups, for data that is one recording group::
+
+    load_scenes("DIR?split_by=slice&train=1-18&val=19-22&test=23-26", profile, split="test")
+
+Slices of one group can record the same moments, under other obstacle ids and even in a shifted
+frame (in the Lankershim copy slices 16-26 repeat slices 1-15: 24 is 5 with new ids, 14 is 13
+two seconds later and 8.9 m away), which the id-based merge below cannot see. So every listed slice
+is read, and windows are deduplicated by what they hold (``window_fingerprint``: the target's
+size and its future relative to its current position, and its nearest neighbour then). A
+(vehicle, moment) recorded by slices of several splits goes to the first of test, val, train
+among them: no training window repeats a validation or test one, and the test split is every
+window its slices recorded.
 
 ``path`` may be a folder (every ``*.xml`` in it) or one file. Corrupt or truncated XML raises a
 ``ValueError`` naming the file and line; a missing element or attribute raises one naming the
@@ -47,7 +59,7 @@ file, the line of its parent and the element.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Iterator, Mapping
 
@@ -55,7 +67,7 @@ import numpy as np
 from lxml import etree
 
 from model.config import Profile
-from model.data.windows import cut_windows
+from model.data.windows import cut_windows, scoped_agent_id
 from model.scene import AgentTrack, Lane, Scene
 from model.transforms import MIN_SPEED_FOR_HEADING, resample_track
 
@@ -95,6 +107,8 @@ class Obstacle:
         length, width: metres.
         steps: ``[N]`` int time steps, strictly increasing.
         xy: ``[N, 2]`` centre positions, metres.
+        coverage: slice (file config number) -> first and last step of the states it recorded,
+            on the same timeline as ``steps``.
     """
 
     id: str
@@ -103,6 +117,16 @@ class Obstacle:
     width: float
     steps: np.ndarray
     xy: np.ndarray
+    coverage: dict[int, tuple[int, int]] = field(default_factory=dict)
+
+    def shifted(self, offset: int) -> "Obstacle":
+        """The same obstacle ``offset`` steps later on the timeline."""
+        return Obstacle(self.id, self.type, self.length, self.width, self.steps + offset, self.xy,
+                        {c: (a + offset, b + offset) for c, (a, b) in self.coverage.items()})
+
+    def slices_between(self, first_step: float, last_step: float) -> set[int]:
+        """Slices that recorded this obstacle at some step in ``[first_step, last_step]``."""
+        return {c for c, (a, b) in self.coverage.items() if a <= last_step and b >= first_step}
 
 
 @dataclass
@@ -307,6 +331,8 @@ def parse_scenario(path: str | Path) -> CommonRoadScenario:
         raise ValueError(f"{_where(path, root)}: timeStepSize must be positive, got {dt_attr!r}")
     lanes = [_parse_lanelet(path, e) for e in root.iterfind("lanelet")]
     obstacles = [_parse_obstacle(path, e) for e in root.iterfind("dynamicObstacle")]
+    for obs in obstacles:
+        obs.coverage = {config: (int(obs.steps[0]), int(obs.steps[-1]))}
     seen: dict[str, int] = {}
     for e, obs in zip(root.iterfind("dynamicObstacle"), obstacles):
         if obs.id in seen:
@@ -371,7 +397,11 @@ def _merge(a: Obstacle, b: Obstacle) -> Obstacle:
     steps = np.concatenate([a.steps, b.steps[extra]])
     xy = np.concatenate([a.xy, b.xy[extra]])
     order = np.argsort(steps, kind="stable")
-    return Obstacle(a.id, a.type, a.length, a.width, steps[order], xy[order])
+    coverage = dict(a.coverage)
+    for c, (lo, hi) in b.coverage.items():
+        old = coverage.get(c, (lo, hi))
+        coverage[c] = (min(lo, old[0]), max(hi, old[1]))
+    return Obstacle(a.id, a.type, a.length, a.width, steps[order], xy[order], coverage)
 
 
 def merge_group(scenarios: list[CommonRoadScenario]) -> list[Recording]:
@@ -400,7 +430,7 @@ def merge_group(scenarios: list[CommonRoadScenario]) -> list[Recording]:
         known_lanes = {lane.id for lane in main.lanes}
         main.lanes += [lane for lane in sc.lanes if lane.id not in known_lanes]
         for obs in sc.obstacles:
-            shifted = Obstacle(obs.id, obs.type, obs.length, obs.width, obs.steps + offset, obs.xy)
+            shifted = obs.shifted(offset)
             same = placed.setdefault(obs.id, [])
             for i, other in enumerate(same):
                 if _agree(other, shifted, 0) > 0:
@@ -412,7 +442,7 @@ def merge_group(scenarios: list[CommonRoadScenario]) -> list[Recording]:
         for i, obs in enumerate(tracks):
             name = ident if i == 0 else f"{ident}~{i}"
             main.obstacles.append(Obstacle(name, obs.type, obs.length, obs.width, obs.steps,
-                                           obs.xy))
+                                           obs.xy, obs.coverage))
     return [main] + separate
 
 
@@ -511,8 +541,12 @@ def parse_groups(text: str) -> list[int]:
     return out
 
 
+SPLIT_UNITS = ("group", "slice")
+
+
 def split_path(path: str | Path) -> tuple[Path, dict[str, list[int]]]:
-    """``"DIR?groups=1-14&test=15-20"`` -> ``(Path("DIR"), {"groups": [...], "test": [...]})``."""
+    """``"DIR?groups=1-14&test=15-20"`` -> ``(Path("DIR"), {"groups": [...], "test": [...]})``.
+    ``split_by=slice`` is returned as ``{"split_by_slice": [1]}`` (``split_by=group``: absent)."""
     text = str(path)
     base, sep, query = text.partition("?")
     options: dict[str, list[int]] = {}
@@ -521,11 +555,34 @@ def split_path(path: str | Path) -> tuple[Path, dict[str, list[int]]]:
             if not item:
                 continue
             key, eq, value = item.partition("=")
+            if key == "split_by":
+                if value not in SPLIT_UNITS:
+                    raise ValueError(f"{text}: split_by={value!r}; use split_by=group or "
+                                     "split_by=slice")
+                if value == "slice":
+                    options["split_by_slice"] = [1]
+                continue
             if not eq or key not in ("groups", "slices") + SPLIT_NAMES:
                 raise ValueError(f"{text}: unknown option {item!r}; use groups=, slices=, train=, "
-                                 "val=, test= with lists like 1-12,15")
+                                 "val=, test= with lists like 1-12,15, or split_by=slice")
             options[key] = parse_groups(value)
+    if "split_by_slice" in options:
+        missing = [name for name in SPLIT_NAMES if name not in options]
+        if missing:
+            raise ValueError(f"{text}: split_by=slice needs every split's slice list; missing "
+                             f"{', '.join(f'{m}=' for m in missing)}")
     return Path(base), options
+
+
+def slice_splits(options: Mapping[str, list[int]]) -> dict[int, str]:
+    """With ``split_by=slice``: slice -> its split; a slice in two lists is an error."""
+    owner: dict[int, str] = {}
+    for name in SPLIT_NAMES:
+        for c in options[name]:
+            if c in owner:
+                raise ValueError(f"slice {c} is in both {owner[c]}= and {name}=")
+            owner[c] = name
+    return owner
 
 
 def selected_groups(split: str | None, groups: Iterable[int] | None = None,
@@ -562,10 +619,16 @@ def load_recordings(path: str | Path, split: str | None = None,
     base, options = split_path(path)
     if groups is None and "groups" in options:
         groups = options["groups"]
-    from_query = {k: v for k, v in options.items() if k in SPLIT_NAMES}
-    split_groups = {**from_query, **(split_groups or {})}
-    chosen = selected_groups(split, groups, split_groups)
     slices = set(options["slices"]) if "slices" in options else None
+    if "split_by_slice" in options:
+        # every listed slice is read (whatever the split): load_scenes keeps a split's windows
+        listed = set(slice_splits(options))
+        slices = listed if slices is None else slices & listed
+        chosen = selected_groups(None, groups)
+    else:
+        from_query = {k: v for k, v in options.items() if k in SPLIT_NAMES}
+        split_groups = {**from_query, **(split_groups or {})}
+        chosen = selected_groups(split, groups, split_groups)
     by_group: dict[tuple[str, int], list[CommonRoadScenario]] = {}
     for f in scenario_files(base):
         location, group, config = parse_benchmark_id(f.stem)
@@ -590,8 +653,85 @@ def load_scenes(path: str | Path, profile: Profile, split: str | None = None,
     The window grid starts at ``min_history_s`` (or the whole history) after the scenario
     start, so the two settings give different ``t_now``.
     """
+    _, options = split_path(path)
+    if split is not None and split not in SPLIT_NAMES:
+        raise ValueError(f"split must be one of {SPLIT_NAMES} or None, got {split!r}")
+    if "split_by_slice" in options:
+        yield from _slice_split_windows(path, profile, split, stride_s, groups, min_history_s)
+        return
     for rec in load_recordings(path, split, groups, split_groups):
-        tracks = [tr for tr in (grid_track(o, rec.dt, profile) for o in rec.obstacles)
-                  if tr is not None]
-        yield from cut_windows(tracks, rec.lanes, profile, stride_s, SOURCE, rec.id,
-                               time_origin=0.0, min_history_s=min_history_s)
+        yield from _recording_windows(rec, profile, stride_s, min_history_s)
+
+
+def _recording_windows(rec: Recording, profile: Profile, stride_s: float,
+                       min_history_s: float | None) -> Iterator[Scene]:
+    tracks = [tr for tr in (grid_track(o, rec.dt, profile) for o in rec.obstacles)
+              if tr is not None]
+    yield from cut_windows(tracks, rec.lanes, profile, stride_s, SOURCE, rec.id,
+                           time_origin=0.0, min_history_s=min_history_s)
+
+
+def _slice_split_windows(path: str | Path, profile: Profile, split: str | None, stride_s: float,
+                         groups: Iterable[int] | None,
+                         min_history_s: float | None) -> Iterator[Scene]:
+    """``split_by=slice``: every listed slice's windows, each (vehicle, moment) once, in the
+    split of highest precedence (test, val, train) among the slices that recorded it."""
+    owner = slice_splits(split_path(path)[1])
+    rank = {name: i for i, name in enumerate(("test", "val", "train"))}
+    kept: dict[tuple, tuple[int, Scene]] = {}  # fingerprint -> (best rank, that copy)
+    for rec in load_recordings(path, None, groups):
+        by_id = {scoped_agent_id(rec.id, o.id): o for o in rec.obstacles}
+        for scene in _recording_windows(rec, profile, stride_s, min_history_s):
+            splits = _window_splits(scene, by_id[scene.target_ids[0]], owner, rec.dt, profile)
+            best = min(rank[name] for name in splits)
+            key = window_fingerprint(scene)
+            if key not in kept or best < kept[key][0]:
+                kept[key] = (best, scene)
+    for best, scene in kept.values():
+        if split is None or rank[split] == best:
+            yield scene
+
+
+def _window_splits(scene: Scene, target: Obstacle, owner: Mapping[int, str], dt: float,
+                   profile: Profile) -> set[str]:
+    """Splits of the slices that recorded the target from ``t_now - H`` to ``t_now + F``."""
+    first = (scene.t_now - profile.history_seconds) / dt - 1e-6
+    last = (scene.t_now + profile.future_seconds) / dt + 1e-6
+    return {owner[c] for c in target.slices_between(first, last)}
+
+
+FINGERPRINT_M = 0.1  # positions of one vehicle in two copies of a slice agree far better
+FINGERPRINT_RADIUS_M = 30.0
+
+
+def window_fingerprint(scene: Scene) -> tuple:
+    """What identifies a (vehicle, moment) window across copies of a recording in shifted
+    frames and timelines, rounded to ``FINGERPRINT_M``: the target's size, where it is on the
+    map (relative to the lanes' lower-left corner), its future relative to its current position,
+    and where the agents within ``FINGERPRINT_RADIUS_M`` are relative to it now and at the
+    horizon (which tells apart the windows of a vehicle waiting at a light)."""
+    target = scene.agent(scene.target_ids[0])
+    now = int(np.argmin(np.abs(target.t - scene.t_now)))
+    origin = target.xy[now]
+    corner = (np.min(np.concatenate([lane.points for lane in scene.lanes]), axis=0)
+              if scene.lanes else np.zeros(2))
+    on_map = tuple(_grid(origin - corner))
+    future = _grid(target.xy[now + 1:] - origin)
+    around = []
+    for k in (now, len(target) - 1):
+        here, t = target.xy[k], target.t[k]
+        for agent in scene.agents:
+            at = np.flatnonzero(np.abs(agent.t - t) < 1e-6)
+            if agent.id == target.id or at.size == 0:
+                continue
+            rel = agent.xy[at[0]] - here
+            if float(np.hypot(*rel)) <= FINGERPRINT_RADIUS_M:
+                around.append((k > now, *_grid(rel)))
+    size = (round(target.length, 2), round(target.width, 2))
+    return size, on_map, tuple(future.ravel()), tuple(sorted(around))
+
+
+def _grid(values: np.ndarray) -> np.ndarray:
+    # the grid is offset by an odd fraction of a cell: round numbers (x.x5 m) then lie far from
+    # a cell boundary, where two copies' rounding errors could put them in different cells
+    return np.rint(np.asarray(values) / FINGERPRINT_M + 0.137).astype(np.int64)

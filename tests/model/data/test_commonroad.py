@@ -249,6 +249,62 @@ def test_slices_select_files_of_a_group_by_their_config_number(tmp_path):
     assert files(f"{tmp_path}?slices=9") == []
 
 
+def write_slice(dst_dir: Path, config: int, shift=(0.0, 0.0), stretch: float = 1.0,
+                id_offset: int = 0) -> Path:
+    """FILE as slice ``config`` of group 2: every point moved by ``shift`` (after scaling x by
+    ``stretch``, which changes the vehicles' speeds), obstacle ids raised by ``id_offset``."""
+    root = etree.parse(str(FILE)).getroot()
+    for point in root.iter("point"):
+        x, y = point.find("x"), point.find("y")
+        x.text = repr(float(x.text) * stretch + shift[0])
+        y.text = repr(float(y.text) + shift[1])
+    for obs in root.iterfind("dynamicObstacle"):
+        obs.set("id", str(int(obs.get("id")) + id_offset))
+    name = f"USA_Lanker-2_{config}_T-1"
+    root.set("benchmarkID", name)
+    dst_dir.mkdir(parents=True, exist_ok=True)
+    path = dst_dir / f"{name}.xml"
+    etree.ElementTree(root).write(str(path))
+    return path
+
+
+def test_slice_split_keeps_each_copied_window_once_in_the_split_of_highest_precedence(tmp_path):
+    """Slice 2 is slice 1 with new ids in a shifted frame (as Lankershim's copies are): its
+    windows are test windows, and slice 1, in train, gives none; slice 3 is other traffic."""
+    write_slice(tmp_path, 1)
+    write_slice(tmp_path, 2, shift=(7.25, -5.21), id_offset=500)
+    write_slice(tmp_path, 3, stretch=1.2, id_offset=900)
+    per_file = len(list(cr.load_scenes(f"{tmp_path}?slices=1", HIGHWAY)))
+    assert per_file > 0
+    query = f"{tmp_path}?split_by=slice&train=1&val=3&test=2"
+    scenes = {split: list(cr.load_scenes(query, HIGHWAY, split)) for split in ("train", "val", "test")}
+    assert {k: len(v) for k, v in scenes.items()} == {"train": 0, "val": per_file, "test": per_file}
+    assert {s.target_ids[0].split("/")[-1] for s in scenes["test"]} == {"600", "601"}
+    assert len(list(cr.load_scenes(query, HIGHWAY))) == 2 * per_file  # each window once
+    swapped = f"{tmp_path}?split_by=slice&train=2,3&val=1&test=9"
+    assert len(list(cr.load_scenes(swapped, HIGHWAY, "val"))) == per_file
+    assert len(list(cr.load_scenes(swapped, HIGHWAY, "train"))) == per_file  # slice 3 only
+
+
+def test_window_fingerprints_tell_apart_the_windows_of_one_slice():
+    scenes = list(cr.load_scenes(FILE, HIGHWAY))
+    assert len({cr.window_fingerprint(s) for s in scenes}) == len(scenes)
+
+
+@pytest.mark.parametrize("query, message", [
+    ("?split_by=slice&train=1&val=2", "missing test="),
+    ("?split_by=lane&train=1&val=2&test=3", "use split_by=group or split_by=slice"),
+])
+def test_bad_slice_split_queries(query, message):
+    with pytest.raises(ValueError, match=message):
+        cr.split_path(f"/data{query}")
+
+
+def test_a_slice_in_two_splits_is_an_error():
+    with pytest.raises(ValueError, match="slice 2 is in both train= and test="):
+        cr.slice_splits(cr.split_path("/data?split_by=slice&train=1,2&val=3&test=2")[1])
+
+
 @pytest.mark.parametrize("query, message", [
     ("?groups=a-b", "not N or N-M"), ("?groups=5-2", "range '5-2' is empty"),
     ("?colour=red", "unknown option"),
