@@ -9,7 +9,7 @@ MODEL  ?= models/highway/model.pt
 HTTP_PORT ?= 8000
 GRPC_PORT ?= 50051
 
-.PHONY: setup run serve test clean checkpoint-highway checkpoint-highway-us101 checkpoint-urban checkpoint-highway-ngsim experiment-ngsim
+.PHONY: setup run serve test clean checkpoint-highway checkpoint-highway-us101 checkpoint-urban checkpoint-urban-lankershim checkpoint-highway-ngsim experiment-ngsim
 
 setup: $(STAMP)
 
@@ -79,6 +79,19 @@ checkpoint-urban: setup
 	  --summary runs/urban/train_summary.json --datacard data/sim-urban-16k/datacard.json \
 	  --command "make checkpoint-urban" $(if $(wildcard $(LANKERSHIM_DIR)),--real commonroad:$(LANKERSHIM_DIR)@all \
 	  --real 'commonroad:$(LANKERSHIM_DIR)?slices=23-26@all')
+
+# The urban checkpoint fine-tuned on real intersections: NGSIM Lankershim split by slice (1-18
+# train, 19-22 validation, 23-26 test), each (vehicle, moment) once across the copied slices;
+# its card scores the sim-only models/urban beside it on the same test windows.
+LANKERSHIM_SLICES = commonroad:$(LANKERSHIM_DIR)?split_by=slice&train=1-18&val=19-22&test=23-26
+checkpoint-urban-lankershim: setup
+	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(LANKERSHIM_SLICES)' --profile urban \
+	  --init-from models/urban/model.pt --model-config '{"lr": 3e-4}' --epochs 30 --batch-size 32 \
+	  --refit-mode-head 30 --seed 0 --out runs/urban-lankershim --quiet $(RESUME)
+	mkdir -p models/urban-lankershim && cp runs/urban-lankershim/best.pt models/urban-lankershim/model.pt
+	$(BIN)/python -m model.training.card --checkpoint models/urban-lankershim/model.pt \
+	  --data '$(LANKERSHIM_SLICES)' --summary runs/urban-lankershim/train_summary.json \
+	  --command "make checkpoint-urban-lankershim" --compare 'sim-only models/urban=models/urban/model.pt'
 
 # The highway checkpoint fine-tuned on every group of the real NGSIM US-101 data (for planners on
 # real US highways). Its card also reports the same recipe trained on groups 1-14 only, scored

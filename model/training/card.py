@@ -43,11 +43,14 @@ def compare_with_cv(ckpt: str | Path, data: str, split: str | None, profile: str
 
 
 def build_card(ckpt: str | Path, data: str, summary: dict[str, Any] | None, datacard: dict[str, Any] | None,
-               command: str, real: list[str] = (), heldout: list[str] = ()) -> dict[str, Any]:
+               command: str, real: list[str] = (), heldout: list[str] = (),
+               compare: list[str] = ()) -> dict[str, Any]:
     """The card of ``ckpt``: its test split of ``data`` beside CV, and every ``real``
     ``SOURCE:PATH[@SPLIT]`` (default split ``test``, ``all`` for every window) the same way.
     ``heldout`` entries ``CKPT=SOURCE:PATH`` score another checkpoint of the same recipe on its
-    data's test split (e.g. trained without the groups that split holds)."""
+    data's test split (e.g. trained without the groups that split holds); ``compare`` entries
+    ``LABEL=CKPT`` score another checkpoint (e.g. the one fine-tuned from) on ``data``'s test
+    split, for a side-by-side comparison on the same windows."""
     raw = read_checkpoint(ckpt)
     profile = raw["config"]["profile"]
     test = compare_with_cv(ckpt, data, "test", profile)
@@ -59,6 +62,9 @@ def build_card(ckpt: str | Path, data: str, summary: dict[str, Any] | None, data
     for spec in heldout:
         other, _, source = spec.partition("=")
         real_data[f"{source} (recipe held out: {other})"] = compare_with_cv(other, source, "test", profile)
+    for spec in compare:
+        label, _, other = spec.partition("=")
+        real_data[f"{data} (test split), {label}: {other}"] = compare_with_cv(other, data, "test", profile)
     return {
         "name": "saml", "profile": raw["config"]["profile"], "ablation": raw["config"]["ablation"],
         "code_version": raw["code_version"], "weights_sha256": raw["manifest"]["weights_sha256"],
@@ -121,11 +127,12 @@ def _comparison_table(split: str, block: dict[str, Any]) -> list[str]:
 
 
 def write_card(ckpt: str | Path, data: str, summary_json: str | None, datacard_json: str | None,
-               command: str, real: list[str] = (), heldout: list[str] = ()) -> dict[str, Any]:
+               command: str, real: list[str] = (), heldout: list[str] = (),
+               compare: list[str] = ()) -> dict[str, Any]:
     ckpt = Path(ckpt)
     summary = json.loads(Path(summary_json).read_text()) if summary_json else None
     datacard = json.loads(Path(datacard_json).read_text()) if datacard_json else None
-    card = build_card(ckpt, data, summary, datacard, command, real, heldout)
+    card = build_card(ckpt, data, summary, datacard, command, real, heldout, compare)
     (ckpt.parent / "card.json").write_text(json.dumps(card, indent=2) + "\n")
     (ckpt.parent / "card.md").write_text(format_card(card))
     raw = torch.load(ckpt, map_location="cpu", weights_only=False)
@@ -147,9 +154,11 @@ def main(argv: list[str] | None = None) -> int:
                          "split test by default, @all for every window)")
     ap.add_argument("--heldout", action="append", default=[],
                     help="CKPT=SOURCE:PATH: the same recipe's checkpoint scored on that data's test split")
+    ap.add_argument("--compare", action="append", default=[],
+                    help="LABEL=CKPT: another checkpoint scored on --data's test split, side by side")
     a = ap.parse_args(argv)
     print(format_card(write_card(a.checkpoint, a.data, a.summary, a.datacard, a.command, a.real,
-                                 a.heldout)))
+                                 a.heldout, a.compare)))
     return 0
 
 

@@ -14,7 +14,8 @@ def test_card_scores_test_real_and_heldout_data_beside_cv(tmp_path):
                       progress=False, model_overrides=SMALL_MODEL, eval_every_samples=32))
     ckpt = run / "best.pt"
     card = write_card(ckpt, f"sim:{shards}", str(run / "train_summary.json"), None, "make x",
-                      real=[f"sim:{shards}@all"], heldout=[f"{ckpt}=sim:{shards}"])
+                      real=[f"sim:{shards}@all"], heldout=[f"{ckpt}=sim:{shards}"],
+                      compare=[f"last={run / 'last.pt'}"])
     assert json.loads((run / "card.json").read_text()) == card
     assert read_checkpoint(ckpt)["card"] == card
     assert card["training"]["samples_seen"] == 16 * card["training"]["steps"]
@@ -25,5 +26,7 @@ def test_card_scores_test_real_and_heldout_data_beside_cv(tmp_path):
     assert everything["split"] == "all" and everything["num_samples"] == 80
     held = card["real_data"][f"sim:{shards} (recipe held out: {ckpt})"]
     assert held["saml"] == test["saml"]  # the same checkpoint on the same test split
+    beside = card["real_data"][f"sim:{shards} (test split), last: {run / 'last.pt'}"]
+    assert beside["num_samples"] == card["data"]["num_test"] and beside["cv"] == test["cv"]
     text = format_card(card)
     assert "SAML / CV" in text and "Mode calibration" in text and f"sim:{shards}@all" in text
