@@ -12,6 +12,12 @@ back into the preset's event rates.
 
     python -m model.data.sim.calibrate --name highway-us101 --profile highway \\
         --target 'commonroad:../shared/data/ngsim-us101-commonroad?groups=1-14' --trials 100
+    python -m model.data.sim.calibrate --name urban-lankershim --profile urban \\
+        --target 'commonroad:../shared/data/ngsim-lankershim-commonroad?split_by=slice&train=1-18&val=19-22&test=23-26' \\
+        --target-split train --trials 60 --max-minutes 25
+
+Urban searches the demand (``demand_scale``) and the traffic lights' green time
+(``green_scale``) with the driver parameters; highway the demand and the regime shares.
 
 writes ``model/data/sim/presets/NAME.json`` (the best parameters and how they were found) and a
 CSV of every trial (``--log``).
@@ -40,6 +46,7 @@ from model.data.sources import open_dataset
 # name -> (low, high, log scale)
 SEARCH_SPACE: dict[str, tuple[float, float, bool]] = {
     "demand_scale": (0.6, 1.6, True),
+    "green_scale": (0.5, 2.0, True),
     "congested_share": (0.0, 0.9, False),
     "free_share": (0.0, 0.8, False),
     "speed_factor_mean": (0.6, 1.1, False),
@@ -51,7 +58,8 @@ SEARCH_SPACE: dict[str, tuple[float, float, bool]] = {
     "lc_keep_right_scale": (0.05, 2.0, True),
     "lc_assertive_scale": (0.3, 3.0, True),
 }
-HIGHWAY_ONLY = ("congested_share", "free_share", "demand_scale")
+HIGHWAY_ONLY = ("congested_share", "free_share")
+URBAN_ONLY = ("green_scale",)
 
 
 def objective_of(sim: dict[str, np.ndarray], target: dict[str, np.ndarray]) -> tuple[float, dict[str, float]]:
@@ -81,21 +89,23 @@ def simulate_quantities(profile: str, traffic: TrafficParams, rates: EventRates,
 
 
 def search_space(profile: str) -> dict[str, tuple[float, float, bool]]:
-    if profile == "highway":
-        return dict(SEARCH_SPACE)
-    return {k: v for k, v in SEARCH_SPACE.items() if k not in HIGHWAY_ONLY}
+    left_out = URBAN_ONLY if profile == "highway" else HIGHWAY_ONLY
+    return {k: v for k, v in SEARCH_SPACE.items() if k not in left_out}
 
 
 def calibrate(name: str, profile: str, target: str, trials: int, scenes: int = 300, runs: int = 6,
               seed: int = 0, workers: int = 2, rates: EventRates | None = None,
               log: str | Path | None = None, out_dir: str | Path = PRESET_DIR,
               progress: bool = True,
-              simulate_fn: Callable[..., dict[str, np.ndarray]] = simulate_quantities) -> Preset:
-    """Run the search (module docstring) and write the preset; returns it."""
+              simulate_fn: Callable[..., dict[str, np.ndarray]] = simulate_quantities,
+              target_split: str | None = None, max_minutes: float | None = None) -> Preset:
+    """Run the search (module docstring) and write the preset; returns it. ``target_split``:
+    fit only that split of the target (None: every window); ``max_minutes`` stops the search
+    after the trial running then (``calibration["trials"]`` is the number done)."""
     import optuna
 
     rates = rates or EventRates()
-    target_q = collect_quantities(open_dataset(target, profile), get_profile(profile).dt)
+    target_q = collect_quantities(open_dataset(target, profile, target_split), get_profile(profile).dt)
     space = search_space(profile)
     rows: list[dict[str, Any]] = []
     start = time.time()
@@ -113,7 +123,8 @@ def calibrate(name: str, profile: str, target: str, trials: int, scenes: int = 3
     default = TrafficParams().to_dict()
     default["congested_share"] = rates.stop_and_go
     study.enqueue_trial({k: default[k] for k in space})
-    study.optimize(score, n_trials=trials, show_progress_bar=progress)
+    study.optimize(score, n_trials=trials, show_progress_bar=progress,
+                   timeout=None if max_minutes is None else 60.0 * max_minutes)
     best = TrafficParams(**study.best_params)
     if best.congested_share is not None:  # stored where simulate reads it: the event rates
         rates = replace(rates, stop_and_go=best.congested_share)
@@ -122,7 +133,8 @@ def calibrate(name: str, profile: str, target: str, trials: int, scenes: int = 3
         _write_log(rows, log)
     preset = Preset(name, profile, rates, best,
                     description=f"{profile} traffic fitted to {target}",
-                    calibration={"target": target, "trials": trials, "scenes_per_trial": scenes,
+                    calibration={"target": target, "target_split": target_split or "all",
+                                 "trials": len(rows), "scenes_per_trial": scenes,
                                  "runs_per_trial": runs, "seed": seed,
                                  "objective": "mean over quantities of W1 / std(target)",
                                  "objective_default_traffic": rows[0]["objective"],
@@ -147,7 +159,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--name", required=True, help="preset name (file stem)")
     ap.add_argument("--profile", choices=["highway", "urban"], required=True)
     ap.add_argument("--target", required=True, help="SOURCE:PATH of the recorded traffic to fit")
+    ap.add_argument("--target-split", choices=["train", "val", "test"],
+                    help="fit only this split of the target (default: every window)")
     ap.add_argument("--trials", type=int, default=100)
+    ap.add_argument("--max-minutes", type=float, help="stop the search after this long")
     ap.add_argument("--scenes", type=int, default=300, help="windows per trial")
     ap.add_argument("--runs", type=int, default=6, help="SUMO runs per trial")
     ap.add_argument("--seed", type=int, default=0)
@@ -158,7 +173,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     preset = calibrate(args.name, args.profile, args.target, args.trials, args.scenes, args.runs,
                        args.seed, args.workers, log=args.log, out_dir=args.out_dir,
-                       progress=not args.quiet)
+                       progress=not args.quiet, target_split=args.target_split,
+                       max_minutes=args.max_minutes)
     c = preset.calibration
     print(f"{preset.name}: objective {c['objective_default_traffic']:.4f} (built-in traffic) -> "
           f"{c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}); "

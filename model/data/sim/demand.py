@@ -82,8 +82,10 @@ def highway_demand(rng: np.random.Generator, congested_probability: float,
     return Demand("highway", regime, flows, truck_share=float(rng.uniform(0.05, 0.15)))
 
 
-def urban_demand(network: str, rng: np.random.Generator) -> Demand:
-    """Flows from every entry edge of an urban net to up to three exits (turns included)."""
+def urban_demand(network: str, rng: np.random.Generator,
+                 traffic: TrafficParams = TrafficParams()) -> Demand:
+    """Flows from every entry edge of an urban net to up to three exits (turns included);
+    ``traffic.demand_scale`` scales every entry's veh/h."""
     net = read_net(network)
     entries, exits = fringe_edges(network)
     flows = []
@@ -92,7 +94,7 @@ def urban_demand(network: str, rng: np.random.Generator) -> Demand:
         # never the exit straight back to where the vehicle came from (u-turns are disabled)
         targets = [e for e in exits if net.getEdge(e).getToNode().getID() != origin]
         picks = sorted(rng.choice(len(targets), size=min(3, len(targets)), replace=False).tolist())
-        total = rng.uniform(*URBAN_ENTRY_VEH_H)
+        total = rng.uniform(*URBAN_ENTRY_VEH_H) * traffic.demand_scale
         weights = rng.dirichlet(np.full(len(picks), 2.0))
         for j, w in zip(picks, weights):
             flows.append(Flow(f"{src}__{targets[j]}", src, targets[j], float(total * w)))

@@ -18,6 +18,7 @@ import tempfile
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -169,6 +170,22 @@ def sumo_command(net: Path, routes: Path, spec: RunSpec) -> list[str]:
             "--no-warnings", "true", "--xml-validation", "never", "--duration-log.disable", "true"]
 
 
+def scale_green_phases(ts: Any, scale: float) -> None:
+    """Every traffic light's green phases ``scale`` times as long (at least 1 s); yellow and
+    all-red phases, which safety sets, keep their durations."""
+    for tls in ts.trafficlight.getIDList():
+        for logic in ts.trafficlight.getAllProgramLogics(tls):
+            phases = [ts.trafficlight.Phase(max(1.0, p.duration * scale) if _is_green(p.state)
+                                            else p.duration, p.state)
+                      for p in logic.phases]
+            ts.trafficlight.setProgramLogic(
+                tls, ts.trafficlight.Logic(logic.programID, logic.type, 0, phases))
+
+
+def _is_green(state: str) -> bool:
+    return "y" not in state.lower() and any(c in "Gg" for c in state)
+
+
 def run_simulation(spec: RunSpec) -> RunRecording:
     """Simulate ``spec`` with libsumo and return the recording."""
     ts = load_libsumo()
@@ -176,7 +193,7 @@ def run_simulation(spec: RunSpec) -> RunRecording:
     rng = np.random.default_rng(spec.seed)
     network = choose_network(spec.profile, spec.seed)
     demand = (highway_demand(rng, spec.rates.stop_and_go, spec.traffic) if network == "highway"
-              else urban_demand(network, rng))
+              else urban_demand(network, rng, spec.traffic))
     injector = EventInjector(ts, spec.rates, spec.eligibility, rng,
                              red_lights=network != "highway", waves=demand.regime == "congested")
     variables = [tc.VAR_POSITION, tc.VAR_SPEED, tc.VAR_ANGLE, tc.VAR_LANE_ID, tc.VAR_LANE_INDEX,
@@ -195,6 +212,8 @@ def run_simulation(spec: RunSpec) -> RunRecording:
         routes.write_text(demand.route_xml(spec.duration_s, spec.traffic))
         ts.start(sumo_command(network_path(network), routes, spec))
         try:
+            if spec.traffic.green_scale != 1.0:
+                scale_green_phases(ts, spec.traffic.green_scale)
             for k in range(1, n_steps + 1):
                 ts.simulationStep()
                 t = k * STEP_S

@@ -5,7 +5,8 @@ The defaults (every factor 1) reproduce the simulation as it is without a preset
 :mod:`model.data.sim.calibrate`.
 
 =======================  ===================================================================
-``demand_scale``         main-line and ramp veh/h of every regime
+``demand_scale``         main-line and ramp veh/h of every regime; urban entry flows
+``green_scale``          green phases of the urban traffic lights (yellow and all-red kept)
 ``congested_share``      share of highway runs in the congested regime (None: the event
                          rates' ``stop_and_go``)
 ``free_share``           share of the free regime among the other runs (default 0.45)
@@ -27,13 +28,14 @@ from typing import Any
 
 from model.data.sim.drivers import DRIVER_TYPES, DriverType
 
-SCALES = ("demand_scale", "speed_factor_mean", "speed_factor_spread", "tau_scale", "accel_scale",
+SCALES = ("demand_scale", "green_scale", "speed_factor_mean", "speed_factor_spread", "tau_scale", "accel_scale",
           "decel_scale", "lc_speed_gain_scale", "lc_keep_right_scale", "lc_assertive_scale")
 
 
 @dataclass(frozen=True)
 class TrafficParams:
     demand_scale: float = 1.0
+    green_scale: float = 1.0
     congested_share: float | None = None
     free_share: float = 0.45
     speed_factor_mean: float = 1.0

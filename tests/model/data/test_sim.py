@@ -540,3 +540,31 @@ def test_committed_networks_match_their_sources(tmp_path):
     for p in built:
         committed = (NETWORK_DIR / p.name).read_text()
         assert _strip_header(p.read_text()) == _strip_header(committed), p.name
+
+
+def test_green_scale_lengthens_green_phases_only_and_scales_urban_demand(tmp_path):
+    import numpy as np
+
+    from model.data.sim.demand import urban_demand
+    from model.data.sim.maps import network_path
+    from model.data.sim.runner import load_libsumo, scale_green_phases
+    from model.data.sim.traffic import TrafficParams
+
+    ts = load_libsumo()
+    routes = tmp_path / "empty.rou.xml"
+    routes.write_text("<routes/>\n")
+    ts.start(["sumo", "-n", str(network_path("intersection")), "-r", str(routes), "--no-step-log",
+              "true", "--no-warnings", "true"])
+    try:
+        before = [(p.duration, p.state) for p in ts.trafficlight.getAllProgramLogics("C")[0].phases]
+        scale_green_phases(ts, 1.5)
+        after = [(p.duration, p.state) for p in ts.trafficlight.getAllProgramLogics("C")[0].phases]
+    finally:
+        ts.close()
+    assert [s for _, s in after] == [s for _, s in before]
+    for (d0, state), (d1, _) in zip(before, after):
+        green = "y" not in state.lower() and any(c in "Gg" for c in state)
+        assert d1 == pytest.approx(d0 * 1.5 if green else d0), state
+    plain = urban_demand("intersection", np.random.default_rng(3))
+    busy = urban_demand("intersection", np.random.default_rng(3), TrafficParams(demand_scale=1.4))
+    assert busy.veh_per_hour == pytest.approx(plain.veh_per_hour * 1.4)
