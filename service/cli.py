@@ -21,7 +21,7 @@ from pydantic import ValidationError
 
 from model.cli import build_parser as build_model_parser
 from model.cli import run as run_cli
-from model.export.predictor import BACKENDS
+from model.inference.predictor import BACKENDS
 
 if TYPE_CHECKING:
     from service.settings import ServiceSettings

@@ -40,7 +40,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from model.config import Profile
-from model.export.predictor import OrtOptions, Predictor, TargetPrediction, Timing, eligible_targets, load_predictor
+from model.inference.predictor import OrtOptions, Predictor, TargetPrediction, Timing, eligible_targets, load_predictor
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
 from service.lanes import check_lane_budget, crop_lanes, crop_radius
 from service.observability import ServiceMetrics

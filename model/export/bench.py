@@ -79,7 +79,7 @@ def onnx_node_counts(path: str) -> dict[str, int]:
     import onnx
     import onnxruntime as ort
 
-    from model.export.exporter import read_manifest
+    from model.inference.manifest import read_manifest
 
     counts = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -97,7 +97,7 @@ def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_
     import torch
 
     torch.set_num_threads(threads)
-    from model.export.predictor import OrtOptions, batch_inputs, load_predictor, trim_padding
+    from model.inference.predictor import OrtOptions, batch_inputs, load_predictor, trim_padding
     from model.transforms import LaneSegments, build_sample, collate
 
     p = load_predictor(path, backend, ort_options=OrtOptions(intra_op_threads=threads))
@@ -147,8 +147,8 @@ def _sim_scene(spec: str, profile):
 def _export_is_current(path: str, checkpoint: str) -> bool:
     """An export in ``--export-dir`` is reused only if it was made from this checkpoint by this
     code version (an export left by older code would measure the older graph)."""
-    from model.export.exporter import ExportError, read_manifest
-    from model.training.checkpoint import code_version, file_sha256
+    from model.inference.manifest import ExportError, read_manifest
+    from model.inference.checkpoint import code_version, file_sha256
 
     try:
         m = read_manifest(path)

@@ -14,11 +14,11 @@ import numpy as np
 import onnxruntime as ort
 import torch
 
-from model.training.checkpoint import load_checkpoint
+from model.inference.checkpoint import load_checkpoint
 from model.export import graphs
 from model.export.bench import typical_scene
 from model.transforms import LaneSegments, build_sample, collate
-from model.export.predictor import batch_inputs
+from model.inference.predictor import batch_inputs
 torch.set_num_threads(1)
 src = Path(sys.argv[1] if len(sys.argv) > 1 else "/tmp/bench_hw/model.onnx")
 DYNAMIC = str(src.with_suffix("")) + ".cached.onnx"

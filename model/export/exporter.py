@@ -28,28 +28,13 @@ from torch import nn
 from model.config import get_profile
 from model.export import graphs
 from model.saml.tail_metrics import METRIC_NAMES
-from model.training.checkpoint import code_version, file_sha256, load_checkpoint
+from model.inference.checkpoint import code_version, file_sha256, load_checkpoint
+from model.inference.manifest import (FORMAT, MC_SEED, ExportError, manifest_path, onnx_paths,
+                                      read_manifest)
 
-FORMAT = "saml-export/1"
 OPSET = 17
-MC_SEED = 20260101
 ONNX_ROLES = ("full", "mc", "lane_shapes", "cached")
 TS_METHODS = {"full": "forward", "mc": "forward_mc", "lane_shapes": "lane_shapes", "cached": "forward_cached"}
-
-
-class ExportError(ValueError):
-    """An exported model that cannot be used (missing file, sha256 or manifest mismatch)."""
-
-
-def onnx_paths(out: str | Path) -> dict[str, Path]:
-    out = Path(out)
-    stem = out.with_suffix("")
-    return {"full": out, "mc": Path(f"{stem}.mc.onnx"), "lane_shapes": Path(f"{stem}.lane_shapes.onnx"),
-            "cached": Path(f"{stem}.cached.onnx")}
-
-
-def manifest_path(out: str | Path) -> Path:
-    return Path(f"{out}.manifest.json")
 
 
 def base_manifest(ckpt_path: str | Path, loaded) -> dict[str, Any]:
@@ -180,27 +165,3 @@ def export(ckpt: str | Path, fmt: str, out: str | Path) -> dict[str, Any]:
     if fmt == "torchscript":
         return export_torchscript(ckpt, out)
     raise ValueError(f"--format must be onnx or torchscript, got {fmt!r}")
-
-
-def read_manifest(path: str | Path) -> dict[str, Any]:
-    """The verified manifest of an exported model: every listed file exists and matches its
-    sha256, and the copy embedded in the model equals the sidecar."""
-    path = Path(path)
-    side = manifest_path(path)
-    if not path.is_file():
-        raise ExportError(f"exported model {path} does not exist")
-    if not side.is_file():
-        raise ExportError(f"{path}: manifest {side.name} is missing (re-run saml export)")
-    try:
-        manifest = json.loads(side.read_text())
-    except json.JSONDecodeError as e:
-        raise ExportError(f"{side}: corrupt manifest: {e}") from None
-    if manifest.get("format") != FORMAT:
-        raise ExportError(f"{side}: format {manifest.get('format')!r}, expected {FORMAT!r}")
-    for role, f in manifest["files"].items():
-        p = path.parent / f["file"]
-        if not p.is_file():
-            raise ExportError(f"{path}: the {role} graph {p.name} is missing")
-        if file_sha256(p) != f["sha256"]:
-            raise ExportError(f"{p}: sha256 does not match the manifest (corrupt or replaced)")
-    return manifest

@@ -14,7 +14,7 @@ from typing import Any
 
 import torch
 
-from model.training.checkpoint import load_checkpoint, read_checkpoint, state_manifest
+from model.inference.checkpoint import load_checkpoint, read_checkpoint, state_manifest
 from model.training.evaluate import evaluate
 
 KEYS = ("minADE_1", "minADE_5", "minFDE_1", "minFDE_5", "MR_5", "RMSE_1s", "RMSE_3s", "RMSE_5s", "RMSE_6s")

@@ -20,7 +20,7 @@ from model.baselines import predict_baseline
 from model.config import get_profile
 from model.data.sources import open_dataset
 from model.metrics import compute_metrics, mode_errors
-from model.training.checkpoint import load_checkpoint
+from model.inference.checkpoint import load_checkpoint
 from model.training.trainer import predict
 from model.transforms import collate
 

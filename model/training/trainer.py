@@ -39,7 +39,7 @@ from model.data.sources import open_dataset
 from model.metrics import compute_metrics, mode_errors
 from model.saml import SAML
 from model.saml.losses import saml_loss
-from model.training.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint, state_manifest
+from model.inference.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint, state_manifest
 from model.lane_sharing import share_lane_segments
 from model.scene import Batch
 from model.transforms import collate

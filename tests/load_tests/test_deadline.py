@@ -18,7 +18,7 @@ import httpx
 import pytest
 
 from load_tests.server_metrics import MetricsSnapshot
-from model.export.predictor import load_predictor
+from model.inference.predictor import load_predictor
 from service._proto import forecaster_pb2_grpc as pb_grpc
 from service.dataplane import DataPlane
 from service.observability import ServiceMetrics

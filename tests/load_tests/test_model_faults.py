@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from load_tests.server_process import ServerProcess
-from model.export.exporter import FORMAT as EXPORT_FORMAT
+from model.inference.manifest import FORMAT as EXPORT_FORMAT
 from service._proto import forecaster_pb2 as pb
 from service._proto import forecaster_pb2_grpc as pb_grpc
 from tests.service.conftest import GRPC_OPTIONS

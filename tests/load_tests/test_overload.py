@@ -15,7 +15,7 @@ import grpc
 import httpx
 import pytest
 
-from model.export.predictor import load_predictor
+from model.inference.predictor import load_predictor
 from service._proto import forecaster_pb2 as pb
 from service._proto import forecaster_pb2_grpc as pb_grpc
 from service.dataplane import DataPlane

@@ -12,7 +12,7 @@ import pytest
 import torch
 
 from model.config import get_profile
-from model.export.predictor import load_predictor
+from model.inference.predictor import load_predictor
 from service.dataplane import (DataPlane, Limits, ModelLoadError, ModelUnavailable, Overloaded, PredictionFailed,
                                build_scene, prepare)
 from service.observability import ServiceMetrics

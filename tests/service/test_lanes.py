@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from model.config import get_profile
-from model.export.predictor import LaneCache, load_predictor
+from model.inference.predictor import LaneCache, load_predictor
 from model.scene import Lane
 from model.transforms import LaneSegments, lane_segments
 from service.lanes import Box, CroppedLane, check_lane_budget, clip_polyline, crop_box, crop_lanes, crop_radius

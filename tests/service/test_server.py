@@ -20,7 +20,7 @@ import httpx
 import pytest
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
-from model.export.predictor import load_predictor
+from model.inference.predictor import load_predictor
 from service._proto import forecaster_pb2 as pb
 from service._proto import forecaster_pb2_grpc as pb_grpc
 from service.dataplane import DataPlane

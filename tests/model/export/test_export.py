@@ -7,8 +7,9 @@ import pytest
 import torch
 
 from model.config import ABLATIONS
-from model.export.exporter import ExportError, export_onnx, export_torchscript, read_manifest
-from model.export.predictor import (
+from model.export.exporter import export_onnx, export_torchscript
+from model.inference.manifest import ExportError, read_manifest
+from model.inference.predictor import (
     INPUT_NAMES, MIN_AGENT_SLOTS, MIN_LANE_SLOTS, Predictor, batch_inputs, load_predictor, trim_padding,
 )
 from model.scene import AgentTrack, Lane, Scene
@@ -203,7 +204,7 @@ def test_every_ablation_exports_and_matches(tmp_path, ablation):
     ckpt = tmp_path / "run" / "best.pt"
     export_onnx(ckpt, tmp_path / "m.onnx", roles=("full",))
     ref = Predictor.from_checkpoint(ckpt, lane_cache=False)
-    from model.export.predictor import OnnxBackend, mc_noise_matrix
+    from model.inference.predictor import OnnxBackend, mc_noise_matrix
     onnx_backend = OnnxBackend({"full": tmp_path / "m.onnx"}, mc_noise_matrix(1, 1, 0))
     scene = scene_cases()["random"]
     from model.transforms import build_sample

@@ -1,7 +1,7 @@
 import json
 
 from model.training.card import format_card, write_card
-from model.training.checkpoint import read_checkpoint
+from model.inference.checkpoint import read_checkpoint
 from model.training.trainer import TrainConfig, train
 from tests.synthetic import SMALL_MODEL, write_synthetic_shards
 

@@ -2,7 +2,7 @@ import pytest
 import torch
 
 from model.data.sources import open_dataset
-from model.training.checkpoint import load_checkpoint, read_checkpoint
+from model.inference.checkpoint import load_checkpoint, read_checkpoint
 from model.training.mode_head_refit import RefitConfig, decoder_inputs, refit_mode_head, top1_ade
 from model.training.trainer import TrainConfig, train
 from tests.synthetic import SMALL_MODEL

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 
-from model.training.checkpoint import CheckpointError, load_checkpoint, read_checkpoint
+from model.inference.checkpoint import CheckpointError, load_checkpoint, read_checkpoint
 from model.training.evaluate import evaluate
 from model.training.trainer import TrainConfig, train
 from tests.synthetic import SMALL_MODEL

@@ -356,8 +356,8 @@ class Predictor:
     def from_checkpoint(cls, path: str | Path, mc_samples: int | None = None,
                         lane_cache: bool = True) -> "Predictor":
         """A predictor on a training checkpoint (eager PyTorch backend)."""
-        from model.export.exporter import MC_SEED
-        from model.training.checkpoint import load_checkpoint
+        from model.inference.manifest import MC_SEED
+        from model.inference.checkpoint import load_checkpoint
 
         ck = load_checkpoint(path)
         cfg = ck.cfg
@@ -374,7 +374,7 @@ class Predictor:
     def from_export(cls, path: str | Path, backend: str, mc_samples: int | None = None,
                     lane_cache: bool = True, ort_options: OrtOptions | None = None) -> "Predictor":
         """A predictor on a ``saml export`` file (``.onnx`` or TorchScript ``.ts``)."""
-        from model.export.exporter import ExportError, read_manifest
+        from model.inference.manifest import ExportError, read_manifest
 
         path = Path(path)
         m = read_manifest(path)
