@@ -86,7 +86,12 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     src = sv.add_mutually_exclusive_group()
     src.add_argument("--checkpoint", help="training checkpoint (.pt; torch backend)")
     src.add_argument("--model", help="exported model (.onnx, .ts) or checkpoint")
-    sv.add_argument("--backend", choices=BACKENDS, help="default: from the file's suffix")
+    sv.add_argument("--backend", choices=BACKENDS,
+                    help="default: from the file's suffix; onnx or torchscript with a checkpoint "
+                         "exports it once into --export-cache and serves the export")
+    sv.add_argument("--export-cache", type=Path,
+                    help="folder of the exports of checkpoints (default $SAML_EXPORT_CACHE, else "
+                         "~/.cache/saml/exports)")
     sv.add_argument("--host", help="bind address (default 127.0.0.1; 0.0.0.0 in the container)")
     sv.add_argument("--http-port", type=int, help="default 8000; 0 picks a free port (logged)")
     sv.add_argument("--grpc-port", type=int, help="default 50051; 0 picks a free port (logged)")
@@ -144,9 +149,28 @@ def cmd_serve(args: argparse.Namespace) -> int:
             where = ".".join(str(p) for p in err["loc"]) or "settings"
             print(f"saml serve: error: {where}: {err['msg']}", file=sys.stderr)
         return 2
+    try:
+        settings = with_exported_checkpoint(settings, args.export_cache)
+    except Exception as e:  # noqa: BLE001 - the export's own message says what is wrong
+        print(f"saml serve: error: cannot export {settings.model_path()}: {e}", file=sys.stderr)
+        return 2
     from service.server import run
 
     return run(settings)
+
+
+def with_exported_checkpoint(settings: "ServiceSettings", cache_dir: Path | None = None) -> "ServiceSettings":
+    """``settings`` serving the cached export of its checkpoint when the backend asked for is
+    onnx or torchscript (exported now if the cache has none; see ``model.export.cache``)."""
+    path = settings.model_path()
+    if path is None or path.suffix != ".pt" or settings.backend in (None, "torch") or not path.is_file():
+        return settings
+    from model.export.cache import cached_export
+
+    exported, fresh = cached_export(path, settings.backend, cache_dir)
+    print(f"saml serve: {'exported' if fresh else 'cached export of'} {path} -> {exported}",
+          file=sys.stderr)
+    return settings.model_copy(update={"model": exported, "checkpoint": None})
 
 
 def _subcommands(parser: argparse.ArgumentParser) -> argparse._SubParsersAction:
