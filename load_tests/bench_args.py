@@ -8,9 +8,23 @@ from pathlib import Path
 
 DEFAULT_CHECKPOINT = Path("models/highway/model.pt")
 DEFAULT_DATA = (Path("data/sim-highway"), Path("data/sim-highway-20k"))
-TOOLS = ("rest", "grpc_stream")
-SIZE_NAMES = ("small", "typical", "dense")  # load_tests.scenes.SIZES
+TOOLS = ("rest", "grpc_stream", "planner")
+SIZE_NAMES = ("small", "typical", "dense", "planner")  # load_tests.scenes.SIZES
 BACKENDS = ("onnx", "torchscript", "torch")
+
+
+def _cpu_list(text: str) -> tuple[int, ...]:
+    """``"0"``, ``"0-1"``, ``"0,2"`` -> CPU numbers."""
+    cpus: list[int] = []
+    try:
+        for part in text.split(","):
+            lo, _, hi = part.partition("-")
+            cpus += range(int(lo), int(hi or lo) + 1)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a CPU list like 0, 0-1 or 0,2") from None
+    if not cpus:
+        raise argparse.ArgumentTypeError(f"{text!r} names no CPU")
+    return tuple(cpus)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,7 +44,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stream-size", choices=SIZE_NAMES, default="typical")
     p.add_argument("--phase", choices=["staggered", "aligned", "random"], default="staggered",
                    help="stream send phases (default staggered over one period)")
+    p.add_argument("--planner-hz", type=float, default=10.0,
+                   help="frames/s of the planner phase: one stream whose frames carry a dense scene and "
+                        "name no target, so every vehicle is forecast (default 10)")
     p.add_argument("--only", choices=TOOLS, help="run one tool only")
+    p.add_argument("--server-cpus", type=_cpu_list, metavar="LIST",
+                   help="pin the server to these CPUs, e.g. 0 or 0-1 (its intra-op threads default to "
+                        "their number)")
+    p.add_argument("--client-cpus", type=_cpu_list, metavar="LIST", help="pin the load generator to these CPUs")
     p.add_argument("--workers", type=int, help="server inference threads (saml serve --workers)")
     p.add_argument("--intra-op-threads", type=int,
                    help="server torch/ORT threads (saml serve's default: cores // workers)")

@@ -7,7 +7,12 @@ end of the warm-up and after the run) with the goals of SPEC §6.
         --duration 20 --json bench.json
 
 ``--json OUT`` writes ``{"rest": {"rps", "p50_ms", "p99_ms", "errors", ...}, "grpc_stream":
-{"streams", "p50_ms", "p99_ms", "errors", ...}, "machine": ..., "server": ...}``.
+{"streams", "p50_ms", "p99_ms", "errors", ...}, "planner": {"frames_per_s", "targets_per_frame",
+"p50_ms", "p99_ms", "errors", ...}, "machine": ..., "server": ...}``. The planner phase is one
+stream whose frames carry a dense scene (``planner`` size: 20 agents or more) and name no target,
+so every vehicle of the frame is forecast, as a planner asks once per perception frame.
+``--server-cpus 0 --client-cpus 1`` pins the server and this load generator to separate cores,
+so a figure is the server's and not the load generator's.
 ``--profile-server DIR`` also samples the server with py-spy during each phase and says which
 stage the busy time went to (the sampling costs the server some CPU: profile in a separate run
 from the one you quote).
@@ -36,9 +41,10 @@ from load_tests.scenes import SIZES, SceneBank
 from load_tests.server_metrics import MetricsSnapshot, server_latency
 from load_tests.server_process import REPO, ServerProcess
 
-# SPEC §6 / issue 7: on two CPU cores.
+# SPEC §6 / issue 7: on two CPU cores; the planner's frame budget is the paper's ~21 ms (issue 14).
 GOALS = {"rest": {"rate": 100.0, "p99_ms": 10.0, "errors": 0},
-         "grpc_stream": {"streams": 32, "hz": 10.0, "p99_ms": 10.0, "errors": 0}}
+         "grpc_stream": {"streams": 32, "hz": 10.0, "p99_ms": 10.0, "errors": 0},
+         "planner": {"hz": 10.0, "p99_ms": 21.0, "errors": 0}}
 
 
 @dataclass
@@ -63,6 +69,9 @@ class BenchConfig:
     intra_op_threads: int | None = None
     max_pending: int | None = None
     stream_max_backlog: int | None = None
+    planner_hz: float = 10.0
+    server_cpus: tuple[int, ...] | None = None
+    client_cpus: tuple[int, ...] | None = None
     profile_dir: Path | None = None
     raw_dir: Path | None = None
     extra_serve_args: list[str] = field(default_factory=list)
@@ -105,7 +114,10 @@ class BenchConfig:
 
     def serve_args(self) -> list[str]:
         args = self.model_args()
-        for flag, value in (("--workers", self.workers), ("--intra-op-threads", self.intra_op_threads),
+        threads = self.intra_op_threads
+        if threads is None and self.server_cpus:
+            threads = len(self.server_cpus)
+        for flag, value in (("--workers", self.workers), ("--intra-op-threads", threads),
                             ("--max-pending", self.max_pending), ("--stream-max-backlog", self.stream_max_backlog)):
             if value is not None:
                 args += [flag, str(value)]
@@ -165,6 +177,13 @@ def _tool_result(tool: str, record: RunRecord, srv: dict[str, Any], cfg: BenchCo
                and s["p99_ms"] <= goal["p99_ms"])
         return {"rps": s["throughput_per_s"], "offered_rps": s["offered_per_s"], **common, "size": cfg.rest_size,
                 "scenes": bank.stats(cfg.rest_size).to_dict(), "arrival": cfg.arrival, "goal": {**goal, "met": met}}
+    if tool == "planner":
+        goal = GOALS["planner"]
+        met = (cfg.planner_hz >= goal["hz"] and s["errors"] == 0 and s["p99_ms"] is not None
+               and s["p99_ms"] <= goal["p99_ms"])
+        return {"frames_per_s": s["throughput_per_s"], "offered_frames_per_s": s["offered_per_s"],
+                "targets_per_frame": record.params["targets_per_frame"], "hz": cfg.planner_hz, **common,
+                "scenes": bank.stats("planner").to_dict(), "goal": {**goal, "met": met}}
     goal = GOALS["grpc_stream"]
     met = (cfg.streams >= goal["streams"] and cfg.stream_hz >= goal["hz"] and s["errors"] == 0
            and s["p99_ms"] is not None and s["p99_ms"] <= goal["p99_ms"])
@@ -180,6 +199,10 @@ def _load(tool: str, cfg: BenchConfig, bank: SceneBank,
         rest_cfg = RestLoadConfig(server.http_url, cfg.rest_rate, cfg.duration_s, cfg.warmup_s,
                                   arrival=cfg.arrival)  # type: ignore[arg-type]
         return lambda on_start: run_rest_load(bank.bodies(cfg.rest_size), rest_cfg, on_start=on_start)
+    if tool == "planner":
+        planner_cfg = StreamLoadConfig(server.grpc_target, 1, cfg.planner_hz, cfg.duration_s, cfg.warmup_s,
+                                       every_target=True)
+        return lambda on_start: run_stream_load(bank.windows("planner"), planner_cfg, on_start=on_start)
     stream_cfg = StreamLoadConfig(server.grpc_target, cfg.streams, cfg.stream_hz, cfg.duration_s, cfg.warmup_s,
                                   cfg.phase)  # type: ignore[arg-type]
     return lambda on_start: run_stream_load(bank.windows(cfg.stream_size), stream_cfg, on_start=on_start)
@@ -195,19 +218,27 @@ def run_bench(cfg: BenchConfig) -> dict[str, Any]:
             raise ValueError(f"unknown scene size {size!r}; choose one of {sorted(SIZES)}")
     cfg.model_args()  # a missing model is named first, whatever data there is
     bank = SceneBank(cfg.data_path())
-    for size in (cfg.rest_size, cfg.stream_size):
-        bank.windows(size)  # fails (naming the folder) before a server is started
-    result: dict[str, Any] = {"machine": {"cpus": os.cpu_count(), "loadavg_before": _loadavg()}}
-    with ServerProcess(cfg.serve_args(), stop_timeout_s=60) as server:
-        server.wait_ready()
-        info = httpx.get(f"{server.http_url}/v1/model", trust_env=False, timeout=10).json()
-        result["server"] = {"model": info, "pid": server.pid, "serve_args": cfg.serve_args()}
-        for tool in cfg.tools:
-            record, srv = asyncio.run(_phase(server, cfg, tool, _load(tool, cfg, bank, server)))
-            result[tool] = _tool_result(tool, record, srv, cfg, bank)
-            if cfg.raw_dir is not None:
-                write_raw_csv(record, cfg.raw_dir / f"{tool}.csv")
-        result["server"]["exit_code"] = server.stop()
+    sizes = {"rest": cfg.rest_size, "grpc_stream": cfg.stream_size, "planner": "planner"}
+    for tool in cfg.tools:
+        bank.windows(sizes[tool])  # fails (naming the folder) before a server is started
+    result: dict[str, Any] = {"machine": {"cpus": os.cpu_count(), "loadavg_before": _loadavg(),
+                                          "server_cpus": cfg.server_cpus, "client_cpus": cfg.client_cpus}}
+    own_cpus = os.sched_getaffinity(0)
+    if cfg.client_cpus:
+        os.sched_setaffinity(0, cfg.client_cpus)
+    try:
+        with ServerProcess(cfg.serve_args(), stop_timeout_s=60, cpus=cfg.server_cpus) as server:
+            server.wait_ready()
+            info = httpx.get(f"{server.http_url}/v1/model", trust_env=False, timeout=10).json()
+            result["server"] = {"model": info, "pid": server.pid, "serve_args": cfg.serve_args()}
+            for tool in cfg.tools:
+                record, srv = asyncio.run(_phase(server, cfg, tool, _load(tool, cfg, bank, server)))
+                result[tool] = _tool_result(tool, record, srv, cfg, bank)
+                if cfg.raw_dir is not None:
+                    write_raw_csv(record, cfg.raw_dir / f"{tool}.csv")
+            result["server"]["exit_code"] = server.stop()
+    finally:
+        os.sched_setaffinity(0, own_cpus)
     result["machine"]["loadavg_after"] = _loadavg()
     return result
 
@@ -225,7 +256,7 @@ TABLE_COLUMNS = [("tool", "tool"), ("load", "load"), ("served", "served/s"), ("p
                  ("errors", "errors"), ("server_p50_ms", "server p50 (served)"),
                  ("server_p99_ms", "server p99 (served)"), ("preprocess_mean_ms", "preproc mean"),
                  ("inference_mean_ms", "network mean"),
-                 ("client_lag_p99_ms", "client lag p99"), ("goal", "goal p99 ≤ 10 ms, 0 errors")]
+                 ("client_lag_p99_ms", "client lag p99"), ("goal", "goal (p99, 0 errors)")]
 
 
 def table(result: dict[str, Any]) -> str:
@@ -236,13 +267,14 @@ def table(result: dict[str, Any]) -> str:
         if r is None:
             continue
         load = (f"{r['offered_rps']:.0f} req/s {r['size']}" if tool == "rest"
+                else f"1 × {r['hz']:g} Hz, {r['targets_per_frame']:g} targets/frame" if tool == "planner"
                 else f"{r['streams']} × {r['hz']:g} Hz {r['size']}")
         served = r["rps"] if tool == "rest" else r["frames_per_s"]
         rows.append({"tool": tool, "load": load, "served": served, **{k: r.get(k) for k in (
             "p50_ms", "p95_ms", "p99_ms", "p99.9_ms", "max_ms", "errors", "client_lag_p99_ms")},
             **{k: r["server"].get(k) for k in ("server_p50_ms", "server_p99_ms", "preprocess_mean_ms",
                                                 "inference_mean_ms")},
-            "goal": "met" if r["goal"]["met"] else "missed"})
+            "goal": f"≤ {r['goal']['p99_ms']:g} ms " + ("met" if r["goal"]["met"] else "missed")})
     m = result["machine"]
     text = markdown_table(rows, TABLE_COLUMNS)
     text += (f"\n\nlatencies in ms; client = answer time - scheduled send time (open loop); server = its "
@@ -262,7 +294,8 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
         arrival=args.arrival, streams=args.streams, stream_hz=args.stream_hz, stream_size=args.stream_size,
         phase=args.phase, tools=(args.only,) if args.only else TOOLS, workers=args.workers,
         intra_op_threads=args.intra_op_threads, max_pending=args.max_pending,
-        stream_max_backlog=args.stream_max_backlog, profile_dir=args.profile_server,
+        stream_max_backlog=args.stream_max_backlog, planner_hz=args.planner_hz,
+        server_cpus=args.server_cpus, client_cpus=args.client_cpus, profile_dir=args.profile_server,
         raw_dir=args.raw_dir)
 
 

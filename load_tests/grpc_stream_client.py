@@ -70,6 +70,7 @@ class StreamLoadConfig:
     lane_refresh_s: float = 2.0
     answer_timeout_s: float = 5.0
     seed: int = 0
+    every_target: bool = False  # frames name no target: every vehicle is forecast (planner)
 
     def __post_init__(self) -> None:
         require_loopback_target(self.target)
@@ -101,6 +102,7 @@ class _StreamLog:
     send_lag: np.ndarray
     latency: np.ndarray
     outcome: np.ndarray
+    targets: np.ndarray  # predictions in each answer (0: none or no answer)
 
 
 def _outcome(result) -> str:
@@ -124,7 +126,8 @@ async def _run_stream(channel: grpc.aio.Channel, frames: list, schedule: np.ndar
                       cfg: StreamLoadConfig) -> _StreamLog:
     _, pb_grpc = _proto()
     n = len(schedule)
-    log = _StreamLog(schedule, np.full(n, np.nan), np.full(n, np.nan), np.array(["no_answer"] * n, dtype=object))
+    log = _StreamLog(schedule, np.full(n, np.nan), np.full(n, np.nan), np.array(["no_answer"] * n, dtype=object),
+                     np.zeros(n, dtype=np.int64))
     async with channel:
         call = pb_grpc.MotionForecasterStub(channel).StreamPredict(
             timeout=cfg.duration_s + cfg.answer_timeout_s + 10.0)
@@ -136,6 +139,7 @@ async def _run_stream(channel: grpc.aio.Channel, frames: list, schedule: np.ndar
                     if 0 <= k < n and log.outcome[k] == "no_answer":
                         log.latency[k] = time.perf_counter() - (start + schedule[k])
                         log.outcome[k] = _outcome(result)
+                        log.targets[k] = len(result.predictions)
             except grpc.aio.AioRpcError as e:
                 log.outcome[log.outcome == "no_answer"] = f"stream_{e.code().name}"
 
@@ -171,7 +175,7 @@ async def run_stream_load(scenes: list[WindowScene], cfg: StreamLoadConfig,
     schedules = [cfg.schedule(i) for i in range(cfg.streams)]
     frames = []
     for i, schedule in enumerate(schedules):  # built (and encoded) before the clock starts
-        script = StreamScript(scenes[i % len(scenes)], cfg.hz, cfg.lane_refresh_s)
+        script = StreamScript(scenes[i % len(scenes)], cfg.hz, cfg.lane_refresh_s, cfg.every_target)
         frames.append([frame_message(script.frame(k)) for k in range(len(schedule))])
     channels = await asyncio.gather(*(_open_channel(cfg) for _ in range(cfg.streams)))
     start = time.perf_counter() + 0.1
@@ -184,9 +188,14 @@ async def run_stream_load(scenes: list[WindowScene], cfg: StreamLoadConfig,
     outcome = cat("outcome").astype(str)
     latency = cat("latency")
     latency[outcome == "no_answer"] = np.nan
-    return RunRecord("grpc_stream", cat("scheduled"), cat("send_lag"), latency, outcome, stream,
+    scheduled, targets = cat("scheduled"), cat("targets")
+    answered = (outcome == "predicted") & (scheduled >= cfg.warmup_s)
+    return RunRecord("grpc_stream", scheduled, cat("send_lag"), latency, outcome, stream,
                      cfg.duration_s, cfg.warmup_s,
-                     params={"streams": cfg.streams, "hz": cfg.hz, "phase": cfg.phase})
+                     params={"streams": cfg.streams, "hz": cfg.hz, "phase": cfg.phase,
+                             "every_target": cfg.every_target,
+                             "targets_per_frame": round(float(targets[answered].mean()), 2)
+                             if answered.any() else 0.0})
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -59,6 +59,8 @@ SIZES: dict[str, SceneSize] = {
     "small": SceneSize("small", 1, 3, all_targets=False),
     "typical": SceneSize("typical", 5, 12, all_targets=False),
     "dense": SceneSize("dense", 14, None, all_targets=True),
+    # a planner's frame: every vehicle around the ego vehicle is a target (issue 14)
+    "planner": SceneSize("planner", 20, None, all_targets=True, max_targets=64),
 }
 
 
@@ -312,13 +314,17 @@ class StreamScript:
         scene: the window replayed.
         hz: frames per second.
         lane_refresh_s: the lanes are resent (shifted with the target) this often; 0: first frame only.
+        every_target: frames name no target, so the server forecasts every vehicle of the frame
+            (a planner's frame); otherwise the window's target only.
     """
 
-    def __init__(self, scene: WindowScene, hz: float = 10.0, lane_refresh_s: float = 2.0) -> None:
+    def __init__(self, scene: WindowScene, hz: float = 10.0, lane_refresh_s: float = 2.0,
+                 every_target: bool = False) -> None:
         if hz <= 0:
             raise ValueError(f"hz must be positive, got {hz}")
         self.scene = scene
         self.hz = hz
+        self.every_target = every_target
         self.t0 = float(scene.target.t[0])
         self.lane_refresh_frames = int(round(lane_refresh_s * hz)) if lane_refresh_s > 0 else 0
         self.motions = _motions(scene)
@@ -344,7 +350,7 @@ class StreamScript:
                            "vx": round(vx, COORD_DECIMALS), "vy": round(vy, COORD_DECIMALS), "heading": round(h, 5),
                            "length": round(m.length, 2), "width": round(m.width, 2)})
         frame: dict[str, Any] = {"frame_id": k, "timestamp": t, "agents": agents,
-                                 "targets": [self.scene.target.id]}
+                                 "targets": [] if self.every_target else [self.scene.target.id]}
         send_lanes = k == 0 or (self.lane_refresh_frames and k % self.lane_refresh_frames == 0)
         frame["lanes"] = self._lanes(t) if send_lanes else []
         return frame

@@ -26,12 +26,13 @@ class ServerProcess:
     """
 
     def __init__(self, serve_args: list[str], env: dict[str, str] | None = None,
-                 stop_timeout_s: float = 30.0) -> None:
+                 stop_timeout_s: float = 30.0, cpus: tuple[int, ...] | None = None) -> None:
         args = [*serve_args, "--host", "127.0.0.1", "--http-port", "0", "--grpc-port", "0"]
         cmd = [sys.executable, "-m", "service.cli", "serve", *args]
         full_env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
+        pin = (lambda: os.sched_setaffinity(0, cpus)) if cpus else None  # noqa: E731
         self.proc = subprocess.Popen(cmd, cwd=REPO, env=full_env, stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.PIPE, text=True)
+                                     stderr=subprocess.PIPE, text=True, preexec_fn=pin)
         self.stop_timeout_s = stop_timeout_s
         self.lines: list[str] = []
         self._reader = threading.Thread(target=self._read, daemon=True, name="serve-log")

@@ -50,8 +50,8 @@ def road_scene(i: int, num_agents: int, rng: np.random.Generator) -> Scene:
     return Scene(f"road/{i}", agents, lanes, ["tgt"], t_now=2.8, source="synthetic")
 
 
-def write_scene_shards(out: Path, sizes: tuple[int, ...] = (2, 3, 6, 8, 10, 15, 18), per_size: int = 3) -> Path:
-    """Windows with each number of agents in ``sizes`` (small, typical and dense for ``scenes``)."""
+def write_scene_shards(out: Path, sizes: tuple[int, ...] = (2, 3, 6, 8, 10, 15, 18, 22), per_size: int = 3) -> Path:
+    """Windows with each number of agents in ``sizes`` (small, typical, dense and planner for ``scenes``)."""
     rng = np.random.default_rng(7)
     w = ShardWriter(out, "highway", "synthetic", shard_size=64)
     i = 0
