@@ -19,8 +19,8 @@ from model.transforms import Sample  # noqa: E402
 
 
 def _box(x: float, y: float, cos_h: float, sin_h: float, length: float, width: float) -> np.ndarray:
-    l, w = length / 2, width / 2
-    corners = np.array([[l, w], [-l, w], [-l, -w], [l, -w]])
+    half_l, half_w = length / 2, width / 2
+    corners = np.array([[half_l, half_w], [-half_l, half_w], [-half_l, -half_w], [half_l, -half_w]])
     rot = np.array([[cos_h, -sin_h], [sin_h, cos_h]])
     return corners @ rot.T + [x, y]
 

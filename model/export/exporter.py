@@ -29,8 +29,7 @@ from model.config import get_profile
 from model.export import graphs
 from model.saml.tail_metrics import METRIC_NAMES
 from model.inference.checkpoint import code_version, file_sha256, load_checkpoint
-from model.inference.manifest import (FORMAT, MC_SEED, ExportError, manifest_path, onnx_paths,
-                                      read_manifest)
+from model.inference.manifest import FORMAT, MC_SEED, manifest_path, onnx_paths
 
 OPSET = 17
 ONNX_ROLES = ("full", "mc", "lane_shapes", "cached")

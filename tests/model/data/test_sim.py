@@ -280,7 +280,7 @@ def test_window_preselection_does_not_change_samples(eventful_highway):
     cands = cut.candidates()
     for k_now, vid in cands[:: max(len(cands) // 12, 1)]:
         fast, _ = cut.scene(k_now, vid)
-        k0, k1 = k_now - cut.hist_steps, k_now + cut.fut_steps
+        k0 = k_now - cut.hist_steps
         others = [a for tr in cut.tracks if tr.id != vid
                   and (a := cut._agent(tr, k0, k_now)) is not None]
         every = Scene("all", [fast.agents[0]] + others, list(cut.pieces.lanes),

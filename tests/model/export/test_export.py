@@ -10,7 +10,7 @@ from model.config import ABLATIONS
 from model.export.exporter import export_onnx, export_torchscript
 from model.inference.manifest import ExportError, read_manifest
 from model.inference.predictor import (
-    INPUT_NAMES, MIN_AGENT_SLOTS, MIN_LANE_SLOTS, Predictor, batch_inputs, load_predictor, trim_padding,
+    MIN_AGENT_SLOTS, MIN_LANE_SLOTS, Predictor, batch_inputs, load_predictor, trim_padding,
 )
 from model.scene import AgentTrack, Lane, Scene
 from model.training.trainer import TrainConfig, train
@@ -150,7 +150,7 @@ def test_world_coordinates_far_from_origin_keep_precision(trained):
     scene = scene_cases()["random"]
     shift = np.array([512345.0, 4_123_456.0])
     moved = Scene(scene.scene_id, [AgentTrack(a.id, a.type, a.t, a.x + shift[0], a.y + shift[1]) for a in scene.agents],
-                  [Lane(l.id, l.points + shift) for l in scene.lanes], scene.target_ids, scene.t_now)
+                  [Lane(lane.id, lane.points + shift) for lane in scene.lanes], scene.target_ids, scene.t_now)
     a, b = p.predict(scene, scene.target_ids[:2]), p.predict(moved, scene.target_ids[:2])
     for pa, pb in zip(a, b):
         np.testing.assert_allclose(pb.modes[0].x - shift[0], pa.modes[0].x, atol=1e-3)

@@ -110,7 +110,7 @@ def test_padding_empty_neighbours_and_lanes_changes_nothing():
     b = synthetic_batch(2, 3, 4, seed=2)
     f_m, f_t = _encode(enc, b)
     B, A, T, F = b.hist.shape
-    L, P = b.lanes.shape[1], b.lanes.shape[2]
+    P = b.lanes.shape[2]
     padded = Batch(**{
         **b.__dict__,
         "hist": torch.cat([b.hist, torch.zeros(B, 4, T, F)], 1),
