@@ -495,7 +495,8 @@ class DataPlane:
         self.predictor = predictor
         self.load_error = None
         info = self.model_info()
-        self.metrics.set_model(info.name, info.version, info.profile, info.backend)
+        self.metrics.set_model(info.name, info.version, info.profile, info.backend,
+                               int(predictor.info.get("num_categories", 0)))
 
     def warmup(self) -> None:
         """Run the predictor on a synthetic scene (blocking); the service is ready after it.

@@ -31,6 +31,16 @@ TAIL_INDEX_BUCKETS: tuple[float, ...] = (
 TRANSPORTS = ("rest", "grpc")
 # Endpoints that forecast (the latency budget applies to them, not to probes and scrapes).
 PREDICTION_ENDPOINTS = ("/predict", "Predict", "StreamPredict")
+# Label values every labelled counter the dashboard and the alerts read starts with, at 0: a series
+# that appears only at its first increment reads "No data" in Grafana and an absent series never
+# fires a rate alert.
+FORECAST_ENDPOINTS = (("rest", "/predict"), ("grpc", "Predict"), ("grpc", "StreamPredict"))
+OK_STATUS = {"rest": "200", "grpc": "OK"}
+ERROR_CODES = {"rest": ("408", "413", "415", "422", "500", "503", "504"),
+               "grpc": ("INVALID_ARGUMENT", "RESOURCE_EXHAUSTED", "UNAVAILABLE", "DEADLINE_EXCEEDED",
+                        "INTERNAL")}
+FRAME_OUTCOMES = ("predicted", "skipped", "rejected")  # service.streaming.FrameAnswer.outcome
+SKIP_REASONS = ("insufficient_history", "not_in_frame", "unknown_agent")  # service.streaming.SKIP_*
 NO_TAIL_EVENT = "none"
 
 
@@ -123,12 +133,27 @@ class ServiceMetrics:
         for transport in TRANSPORTS:
             self.in_flight.labels(transport)
             self.client_disconnects.labels(transport)
+            for code in ERROR_CODES[transport]:
+                self.errors.labels(transport, code)
+        for transport, endpoint in FORECAST_ENDPOINTS:
+            self.budget_misses.labels(transport, endpoint)
+            self.request_latency.labels(transport, endpoint, OK_STATUS[transport])
+        for outcome in FRAME_OUTCOMES:
+            self.frames.labels(outcome)
+        for reason in SKIP_REASONS:
+            self.skipped_targets.labels(reason)
         for name, _ in self.tail_thresholds:
             self.tail_events.labels(name)
 
     # ------------------------------------------------------------------------------------------
-    def set_model(self, name: str, version: str, profile: str, backend: str) -> None:
+    def set_model(self, name: str, version: str, profile: str, backend: str, tail_categories: int = 0) -> None:
+        """The served model's info; its backend's stage histograms and its ``tail_categories``
+        prediction counters start at 0."""
         self.model_info.info({"name": name, "version": version, "profile": profile, "backend": backend})
+        for histogram in (self.inference_latency, self.preprocess_latency, self.postprocess_latency):
+            histogram.labels(backend)
+        for category in range(tail_categories):
+            self.predictions.labels(str(category))
 
     def observe_request(self, transport: str, endpoint: str, status: str, seconds: float) -> None:
         self.request_latency.labels(transport, endpoint, status).observe(seconds)

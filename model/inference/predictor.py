@@ -363,7 +363,7 @@ class Predictor:
         cfg = ck.cfg
         info = {"name": "saml", "version": ck.raw.get("code_version", "unknown"), "profile": cfg.profile,
                 "backend": "torch", "sha256": ck.sha256, "ablation": cfg.ablation,
-                "num_modes": cfg.num_modes, "source": str(path),
+                "num_modes": cfg.num_modes, "num_categories": cfg.num_categories, "source": str(path),
                 "card": ck.raw.get("card") or {"data": ck.raw.get("data"),
                                                "metrics": ck.raw.get("metrics", {}).get("val")}}
         noise = mc_noise_matrix(mc_samples or cfg.btp_mc_samples, ck.model.num_noise, MC_SEED)
@@ -388,7 +388,8 @@ class Predictor:
             impl = TorchScriptBackend(path, noise)
         info = {"name": m["name"], "version": m["version"], "profile": m["profile"]["name"],
                 "backend": backend, "sha256": m["source_checkpoint"]["weights_sha256"],
-                "ablation": m["config"]["ablation"], "num_modes": m["num_modes"], "source": str(path),
+                "ablation": m["config"]["ablation"], "num_modes": m["num_modes"],
+                "num_categories": m["config"]["num_categories"], "source": str(path),
                 "card": m.get("card", {})}
         return cls(impl, get_profile(m["profile"]["name"]), m["num_modes"], info,
                    LaneCache() if lane_cache else None)

@@ -74,3 +74,38 @@ def test_model_info_and_in_flight():
     with m.track_in_flight("grpc"):
         assert sample(m, "saml_requests_in_flight", {"transport": "grpc"}) == 1
     assert sample(m, "saml_requests_in_flight", {"transport": "grpc"}) == 0
+
+
+def test_a_fresh_server_exports_every_series_the_dashboard_and_the_alerts_read(tiny_checkpoint):
+    """Grafana shows "No data" for a series that does not exist yet, and a rate alert on it never
+    fires: every metric name the dashboard JSON and alerts.yml use has a sample on a server that
+    has served nothing."""
+    import re
+    from pathlib import Path
+
+    from service import streaming
+    from tests.service.conftest import make_settings, start_in_thread, stop_service
+
+    repo = Path(__file__).resolve().parents[2]
+    import yaml
+
+    alerts = yaml.safe_load((repo / "deploy/prometheus/alerts.yml").read_text())
+    queries = [rule["expr"] for group in alerts["groups"] for rule in group["rules"]]
+    for path in repo.glob("deploy/grafana/dashboards/*.json"):
+        queries += re.findall(r'"expr":\s*"((?:[^"\\]|\\.)*)"', path.read_text())
+    used = {name for q in queries for name in re.findall(r"\bsaml_[a-z_]+", q)}
+    assert {"saml_errors_total", "saml_latency_budget_miss_total", "saml_skipped_targets_total",
+            "saml_stream_frames_total"} <= used
+    svc = start_in_thread(make_settings(tiny_checkpoint))
+    try:
+        text = svc.metrics_text()
+    finally:
+        stop_service(svc)
+    exported = {line.split("{")[0].split(" ")[0] for line in text.splitlines()
+                if line and not line.startswith("#")}
+    assert sorted(used - exported) == []
+    for reason in ("insufficient_history", "not_in_frame", "unknown_agent"):
+        assert f'saml_skipped_targets_total{{reason="{reason}"}} 0.0' in text
+    assert 'saml_predictions_total{tail_category="0"} 0.0' in text
+    from service.observability import SKIP_REASONS
+    assert set(SKIP_REASONS) == {v for k, v in vars(streaming).items() if k.startswith("SKIP_")}
