@@ -21,7 +21,7 @@ COPY service ./service
 COPY proto ./proto
 # The gRPC code in service/_proto is generated from proto/ and checked in; the server only
 # regenerates it (with grpcio-tools, a dev dependency) when it is stale.
-RUN pip install . && python -m service.codegen --check
+RUN pip install '.[serve]' && python -m service.codegen --check
 
 RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin saml \
  && mkdir -p /models && chown saml:saml /models

@@ -17,7 +17,7 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q torch==2.13.0
-	$(BIN)/python -m pip install -q -e '.[sim,dev]'
+	$(BIN)/python -m pip install -q -e '.[train,sim,dev]'
 	rm -f $(VENV)/.installed-*
 	touch $@
 

@@ -319,11 +319,23 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+# Packages outside the serving install (pyproject's core dependencies) and the extra that has them.
+EXTRA_OF_MODULE = {"pyarrow": "train", "lxml": "train", "matplotlib": "train", "scipy": "train",
+                   "libsumo": "sim", "sumolib": "sim", "optuna": "sim"}
+
+
 def run(parser: argparse.ArgumentParser, argv: list[str] | None = None) -> int:
     """Parse ``argv`` and run the chosen command; bad input is a one-line error, exit code 2."""
     args = parser.parse_args(argv)
     try:
         return args.func(args)
+    except ModuleNotFoundError as e:
+        extra = EXTRA_OF_MODULE.get((e.name or "").split(".")[0])
+        if extra is None:
+            raise
+        print(f"saml {args.command}: error: this command needs {e.name}, in the [{extra}] extra: "
+              f"pip install 'saml[{extra}]' (from a checkout: pip install -e '.[{extra}]')", file=sys.stderr)
+        return 2
     except (ValueError, FileNotFoundError) as e:
         print(f"saml {args.command}: error: {e}", file=sys.stderr)
         return 2

@@ -1,6 +1,6 @@
 """The service depends on the inference runtime only: importing its serving modules, or running
 ``saml serve``'s code path up to the data plane, loads nothing from training, benchmarks or load
-tests (a serving image need not ship them)."""
+tests, nor the [train] extra's packages (the serving image has neither)."""
 
 import json
 import subprocess
@@ -10,13 +10,15 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-FORBIDDEN = ("model.training", "model.export", "model.data", "load_tests", "bench")
+FORBIDDEN = ("model.training", "model.export", "model.data", "load_tests", "bench",
+             # the [train] extra, which the serving install (core dependencies) does not have
+             "pyarrow", "lxml", "matplotlib", "scipy")
 
 
 def _modules_after(code: str) -> list[str]:
     probe = (f"import sys, json\n{code}\n"
              "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
-             "('model', 'service', 'load_tests', 'bench'))))")
+             "('model', 'service', 'load_tests', 'bench', 'pyarrow', 'lxml', 'matplotlib', 'scipy'))))")
     out = subprocess.run([sys.executable, "-c", probe], cwd=REPO, capture_output=True, text=True,
                          timeout=120, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -69,3 +71,9 @@ assert len(response.predictions) == 1, response
     loaded = _modules_after(code)
     assert "model.saml.saml" in loaded if kind == "checkpoint" else "model.saml.saml" not in loaded
     assert _forbidden([m for m in loaded if not m.startswith("tests")]) == []
+
+
+def test_the_saml_command_and_its_serve_parser_need_no_train_extra():
+    loaded = _modules_after("from service.cli import build_parser\n"
+                            "build_parser().parse_args(['serve', '--model', 'x.onnx'])")
+    assert [m for m in loaded if m.split(".")[0] in ("pyarrow", "lxml", "matplotlib", "scipy")] == []
