@@ -28,7 +28,8 @@ if TYPE_CHECKING:
 
 # flag dest -> ServiceSettings field (only flags given on the command line override the env)
 SERVE_FLAGS: dict[str, str] = {
-    "checkpoint": "checkpoint", "model": "model", "backend": "backend", "host": "host",
+    "checkpoint": "checkpoint", "model": "model", "backend": "backend", "export_cache": "export_cache",
+    "host": "host",
     "http_port": "http_port", "grpc_port": "grpc_port", "workers": "workers",
     "intra_op_threads": "intra_op_threads", "max_pending": "max_pending", "retry_after": "retry_after_s",
     "max_body_bytes": "max_body_bytes", "max_agents": "max_agents", "max_lanes": "max_lanes",
@@ -90,8 +91,8 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
                     help="default: from the file's suffix; onnx or torchscript with a checkpoint "
                          "exports it once into --export-cache and serves the export")
     sv.add_argument("--export-cache", type=Path,
-                    help="folder of the exports of checkpoints (default $SAML_EXPORT_CACHE, else "
-                         "~/.cache/saml/exports)")
+                    help="folder of the exports of checkpoints (default ~/.cache/saml/exports; "
+                         "SAML_EXPORT_CACHE)")
     sv.add_argument("--host", help="bind address (default 127.0.0.1; 0.0.0.0 in the container)")
     sv.add_argument("--http-port", type=int, help="default 8000; 0 picks a free port (logged)")
     sv.add_argument("--grpc-port", type=int, help="default 50051; 0 picks a free port (logged)")
@@ -150,7 +151,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
             print(f"saml serve: error: {where}: {err['msg']}", file=sys.stderr)
         return 2
     try:
-        settings = with_exported_checkpoint(settings, args.export_cache)
+        settings = with_exported_checkpoint(settings)
     except Exception as e:  # noqa: BLE001 - the export's own message says what is wrong
         print(f"saml serve: error: cannot export {settings.model_path()}: {e}", file=sys.stderr)
         return 2
@@ -159,7 +160,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     return run(settings)
 
 
-def with_exported_checkpoint(settings: "ServiceSettings", cache_dir: Path | None = None) -> "ServiceSettings":
+def with_exported_checkpoint(settings: "ServiceSettings") -> "ServiceSettings":
     """``settings`` serving the cached export of its checkpoint when the backend asked for is
     onnx or torchscript (exported now if the cache has none; see ``model.export.cache``)."""
     path = settings.model_path()
@@ -167,7 +168,7 @@ def with_exported_checkpoint(settings: "ServiceSettings", cache_dir: Path | None
         return settings
     from model.export.cache import cached_export
 
-    exported, fresh = cached_export(path, settings.backend, cache_dir)
+    exported, fresh = cached_export(path, settings.backend, settings.export_cache)
     print(f"saml serve: {'exported' if fresh else 'cached export of'} {path} -> {exported}",
           file=sys.stderr)
     return settings.model_copy(update={"model": exported, "checkpoint": None})

@@ -23,6 +23,9 @@ class ServiceSettings(BaseSettings):
     checkpoint: Path | None = Field(None, description="training checkpoint (.pt, torch backend)")
     model: Path | None = Field(None, description="exported model (.onnx / .ts) or checkpoint")
     backend: Backend | None = Field(None, description="default: from the file's suffix")
+    export_cache: Path | None = Field(None, description="folder of the exports of a checkpoint served with "
+                                                        "backend onnx or torchscript (default "
+                                                        "$XDG_CACHE_HOME/saml/exports, ~/.cache/saml/exports)")
     mc_samples: int | None = Field(None, ge=1, le=256, description="Monte-Carlo samples (default: the checkpoint's)")
     mc: bool = Field(False, description="Monte-Carlo Tail-Index std when a request does not say")
     warmup_iterations: int = Field(3, ge=0, le=100)

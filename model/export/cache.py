@@ -22,9 +22,8 @@ SUFFIX = {"onnx": ".onnx", "torchscript": ".ts"}
 
 
 def default_cache_dir() -> Path:
-    """``$SAML_EXPORT_CACHE``, else ``$XDG_CACHE_HOME/saml/exports`` (``~/.cache/saml/exports``)."""
-    if os.environ.get("SAML_EXPORT_CACHE"):
-        return Path(os.environ["SAML_EXPORT_CACHE"])
+    """``$XDG_CACHE_HOME/saml/exports`` (``~/.cache/saml/exports``); ``saml serve`` takes another
+    from ``--export-cache`` / ``SAML_EXPORT_CACHE``."""
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     return base / "saml" / "exports"
 

@@ -44,8 +44,9 @@ def test_a_damaged_cache_entry_is_exported_again(checkpoint, tmp_path):
 def test_serve_with_a_checkpoint_and_the_onnx_backend_serves_its_export(checkpoint, tmp_path):
     args = build_parser().parse_args(["serve", "--checkpoint", str(checkpoint), "--backend", "onnx",
                                       "--export-cache", str(tmp_path)])
-    settings = with_exported_checkpoint(serve_settings(args), args.export_cache)
+    settings = with_exported_checkpoint(serve_settings(args))
     assert settings.checkpoint is None and settings.model.suffix == ".onnx"
     assert settings.model.parent.parent == tmp_path and settings.resolved_backend() == "onnx"
-    plain = serve_settings(build_parser().parse_args(["serve", "--checkpoint", str(checkpoint)]))
-    assert with_exported_checkpoint(plain, tmp_path) == plain  # torch backend: served as it is
+    plain = serve_settings(build_parser().parse_args(["serve", "--checkpoint", str(checkpoint),
+                                                      "--export-cache", str(tmp_path)]))
+    assert with_exported_checkpoint(plain) == plain  # torch backend: served as it is
