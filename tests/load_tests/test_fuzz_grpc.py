@@ -219,7 +219,9 @@ def test_nothing_is_left_open_and_the_server_still_serves(service, rpc):
     assert code == grpc.StatusCode.OK and [p.agent_id for p in resp.predictions] == ["ego"]
     text = service.metrics_text()
     assert "saml_active_streams 0.0" in text and "saml_stream_tracked_agents 0.0" in text
-    assert 'code="INTERNAL"' not in text and 'code="UNKNOWN"' not in text
+    failures = [line for line in text.splitlines() if line.startswith("saml_errors_total")
+                and ('code="INTERNAL"' in line or 'code="UNKNOWN"' in line)]
+    assert failures and all(line.endswith(" 0.0") for line in failures), failures  # series at 0, none counted
 
 
 def test_a_stream_frame_with_an_absurd_speed_is_invalid_argument(rpc):

@@ -140,7 +140,7 @@ def test_no_5xx_and_the_workers_still_serve(app_client):
     assert dp._pending == 0
     snap = MetricsSnapshot.parse(client.get("/metrics").text)
     codes = {dict(lab)["code"]: v for (name, lab), v in snap.samples.items() if name == "saml_errors_total"}
-    assert not any(code.startswith("5") for code in codes), codes
+    assert codes and not any(code.startswith("5") and count > 0 for code, count in codes.items()), codes
     assert snap.value("saml_requests_in_flight", transport="rest") == 1.0  # this scrape
 
 
