@@ -46,7 +46,7 @@ Slices of one group can record the same moments, under other obstacle ids and ev
 frame (in the Lankershim copy slices 16-26 repeat slices 1-15: 24 is 5 with new ids, 14 is 13
 two seconds later and 8.9 m away), which the id-based merge below cannot see. So every listed slice
 is read, and windows are deduplicated by what they hold (``window_fingerprint``: the target's
-size and its future relative to its current position, and its nearest neighbour then). A
+size, its place on the map, its future and the agents around it). A
 (vehicle, moment) recorded by slices of several splits goes to the first of test, val, train
 among them: no training window repeats a validation or test one, and the test split is every
 window its slices recorded.

@@ -3,7 +3,7 @@ exports once and serves the same files on every later start.
 
 An entry is ``CACHE/<format>-<sha256 of the checkpoint file, 16 hex>/model.<onnx|ts>`` with its
 manifest. It is reused while the manifest verifies (every graph matches its sha256), names that
-checkpoint file and was written by this code version; otherwise it is exported again, into a
+checkpoint file and was written by this code version (``exporter_version``); otherwise it is exported again, into a
 temporary folder renamed into place, so a crash or a concurrent start never leaves half an entry.
 """
 
