@@ -326,8 +326,9 @@ class LaneSegments:
 
 def _agent_features(states: np.ndarray, valid: np.ndarray, origin: np.ndarray,
                     theta: float) -> np.ndarray:
-    """``[T, 5]`` world states -> ``[T, 6]`` target-frame features, zeros where invalid."""
-    feat = np.zeros((states.shape[0], 6), dtype=np.float64)
+    """``[..., T, 5]`` world states -> ``[..., T, 6]`` target-frame features (x, y, vx, vy,
+    cos h, sin h), zeros where invalid; any number of agents at once."""
+    feat = np.zeros((*states.shape[:-1], 6), dtype=np.float64)
     if valid.any():
         s = states[valid]
         feat[valid, 0:2] = to_target_frame(s[:, 0:2], origin, theta)
@@ -335,6 +336,12 @@ def _agent_features(states: np.ndarray, valid: np.ndarray, origin: np.ndarray,
         h = s[:, 4] - theta
         feat[valid, 4], feat[valid, 5] = np.cos(h), np.sin(h)
     return feat
+
+
+def scene_history(scene: Scene, profile: Profile) -> tuple[np.ndarray, np.ndarray]:
+    """Every agent's observed states on the scene's history grid (``history_states``): what
+    ``build_sample`` needs for each target of the scene, computed once for all of them."""
+    return history_states(scene.agents, scene.t_now, history_times(scene.t_now, profile))
 
 
 def history_times(t_now: float, profile: Profile) -> np.ndarray:
@@ -374,19 +381,21 @@ def _future_positions(track: AgentTrack, times: np.ndarray) -> tuple[np.ndarray,
 
 def build_sample(scene: Scene, target_id: str, profile: Profile,
                  max_agents: int | None = None, max_lanes: int | None = None,
-                 segments: LaneSegments | None = None) -> Sample:
+                 segments: LaneSegments | None = None,
+                 history: tuple[np.ndarray, np.ndarray] | None = None) -> Sample:
     """Target-centric padded sample of ``target_id`` in ``scene``.
 
     Neighbours are the agents observed at some history step, nearest (at the current frame, or
     their last observed step) first, within ``profile.radius``; lanes are cut into segments
     (``LaneSegments``, which callers may compute once per map and pass in) and the nearest
-    ``max_lanes`` segments within the radius kept; ``Sample.lane_index`` says which.
+    ``max_lanes`` segments within the radius kept; ``Sample.lane_index`` says which. ``history``:
+    ``scene_history(scene, profile)``, which callers with several targets compute once.
     """
     max_agents = profile.max_agents if max_agents is None else max_agents
     max_lanes = profile.max_lanes if max_lanes is None else max_lanes
-    th, tf = history_times(scene.t_now, profile), future_times(scene.t_now, profile)
+    tf = future_times(scene.t_now, profile)
     full_target = scene.agent(target_id)
-    all_states, all_valid = history_states(scene.agents, scene.t_now, th)
+    all_states, all_valid = scene_history(scene, profile) if history is None else history
     k = next(i for i, a in enumerate(scene.agents) if a.id == target_id)
     t_states, t_valid = all_states[k], all_valid[k]
     if not t_valid[-1]:
@@ -403,16 +412,18 @@ def build_sample(scene: Scene, target_id: str, profile: Profile,
     dist = np.hypot(last_xy[:, 0] - origin[0], last_xy[:, 1] - origin[1])
     near = np.flatnonzero(candidate & (dist <= profile.radius))
     near = near[np.argsort(dist[near], kind="stable")][:max_agents]
-    rows = [(full_target, t_states, t_valid)] + [(scene.agents[i], all_states[i], all_valid[i]) for i in near]
+    order = np.concatenate([[k], near]).astype(np.int64)  # the target first, then its neighbours
 
     A, T = 1 + max_agents, profile.history_steps
     hist = np.zeros((A, T, 6))
     mask = np.zeros((A, T), dtype=bool)
     atype = np.full(A, AGENT_TYPE_INDEX["unknown"], dtype=np.int64)
     size = np.zeros((A, 2))
-    for i, (a, st, va) in enumerate(rows):
-        hist[i] = _agent_features(st, va, origin, theta)
-        mask[i] = va
+    n = order.size
+    hist[:n] = _agent_features(all_states[order], all_valid[order], origin, theta)
+    mask[:n] = all_valid[order]
+    for i, j in enumerate(order):
+        a = scene.agents[j]
         atype[i] = AGENT_TYPE_INDEX[a.type]
         size[i] = (a.length, a.width)
 

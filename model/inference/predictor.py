@@ -28,7 +28,8 @@ import torch
 from model.config import Profile, get_profile
 from model.saml.tail_metrics import METRIC_NAMES
 from model.scene import Batch, Lane, Scene
-from model.transforms import LaneSegments, Sample, build_sample, collate, from_target_frame, future_times
+from model.transforms import (LaneSegments, Sample, build_sample, collate, from_target_frame, future_times,
+                              scene_history)
 
 OUTPUT_NAMES = ("loc", "scale", "prob", "ti", "ti_std", "metrics", "category")
 INPUT_NAMES = ("hist", "hist_mask", "agent_type", "agent_size", "lanes", "lane_mask")
@@ -434,7 +435,9 @@ class Predictor:
             return PreparedCall([], [], k, mc, None, 0.0)
         segments, shapes = self.lane_cache.get(scene.lanes, self.profile, self.backend) if cached \
             else (LaneSegments.of(scene.lanes, self.profile), None)
-        samples = [build_sample(scene, tid, self.profile, segments=segments) for tid in targets]
+        history = scene_history(scene, self.profile)  # shared by every target of the scene
+        samples = [build_sample(scene, tid, self.profile, segments=segments, history=history)
+                   for tid in targets]
         lane_shapes = self._gather_shapes(samples, shapes) if cached else None
         return PreparedCall(samples, list(targets), k, mc, lane_shapes, time.perf_counter() - t0)
 

@@ -178,3 +178,26 @@ def test_vectorised_history_states_equal_the_per_agent_path():
         ref, ref_valid = resample_track(derive_kinematics(past), times)
         np.testing.assert_array_equal(valid[i], ref_valid)
         np.testing.assert_allclose(states[i][ref_valid], ref[ref_valid], atol=1e-9)
+
+
+def test_every_target_of_a_scene_gets_the_sample_it_gets_alone():
+    """Predictor.prepare computes the scene's history states once (``scene_history``) and passes
+    them to every target's ``build_sample``; the agents' frame transform runs on all rows at once
+    and equals the per-agent one."""
+    from model.transforms import _agent_features, scene_history
+
+    agents = [straight_track(f"v{i}", 12.0 * i - 30.0, 3.5 * (i % 3), 20.0 + i, 0.4 * (i % 2 - 0.5))
+              for i in range(7)]
+    agents.append(straight_track("late", 5.0, -6.0, 1.2, 0.8, t0=3.0, type="pedestrian"))
+    scene = Scene("s", agents, [Lane("l", np.array([[-100.0, 0.0], [200.0, 0.0]]))],
+                  [a.id for a in agents], t_now=4.0)
+    history = scene_history(scene, HW)
+    for target in scene.target_ids:
+        shared, alone = build_sample(scene, target, HW, history=history), build_sample(scene, target, HW)
+        for name in ("hist", "hist_mask", "agent_type", "agent_size", "lanes", "lane_mask", "fut"):
+            np.testing.assert_array_equal(getattr(shared, name), getattr(alone, name))
+    states, valid = history
+    assert not valid[-1, 0] and valid[-1, -1]  # the late agent: observed for the last second only
+    origin, theta = np.array([3.0, -1.0]), 0.7
+    per_agent = np.stack([_agent_features(states[i], valid[i], origin, theta) for i in range(len(agents))])
+    np.testing.assert_array_equal(_agent_features(states, valid, origin, theta), per_agent)
