@@ -85,6 +85,8 @@ def test_grpc_burst_is_resource_exhausted_with_a_retry_hint_and_recovers(slow_se
 
     async def burst():
         async with grpc.aio.insecure_channel(slow_service.grpc_target, options=GRPC_OPTIONS) as ch:
+            # connected before the clock starts: the refusals' time, not the connection's, is judged
+            await asyncio.wait_for(ch.channel_ready(), 10)
             stub = pb_grpc.MotionForecasterStub(ch)
 
             async def one():
