@@ -1,13 +1,13 @@
 """Eager forward latency and parameter counts of SAML on the typical scene.
 
-Typical scene (SPEC section 6): 1 target, 32 neighbours, 64 lanes x 20 points, highway profile,
-K = 6, batch 1. The scene is a synthetic multi-lane highway built as a canonical ``Scene`` and
-padded with ``build_sample`` / ``collate`` (the real input path). Reports the median and p90 of
+Typical scene (SPEC section 6, ``model.export.bench.typical_scene``, the one ``saml bench model``
+times): 1 target, 32 neighbours, 64 lanes x 20 points, highway profile, K = 6, batch 1, padded
+with ``build_sample`` / ``collate`` (the real input path). Reports the median and p90 of
 ``--runs`` timed forwards after ``--warmup`` untimed ones, with the default ``torch`` thread
 count unless ``--threads`` is given, with and without a cached lane encoding and with Monte Carlo
 TI samples.
 
-    python -m model.saml.bench_forward [--runs 200] [--warmup 20] [--threads N]
+    python -m model.export.bench_forward [--runs 200] [--warmup 20] [--threads N]
 """
 
 from __future__ import annotations
@@ -17,33 +17,11 @@ import statistics
 import time
 from typing import Callable
 
-import numpy as np
 import torch
 
 from model.config import ABLATIONS, SAMLConfig
-from model.scene import AgentTrack, Lane, Scene
-from model.transforms import build_sample, collate, history_times
-
-
-def typical_scene(num_neighbours: int = 32, num_lane_lines: int = 16, seed: int = 0) -> Scene:
-    """A straight highway of ``num_lane_lines`` lanes (3.5 m apart, 300 m long; 16 lines cut
-    into 64 segments of 20 points within the profile radius) with ``num_neighbours`` vehicles
-    around a target in lane 4; every vehicle drives at its own speed with a gentle sway."""
-    rng = np.random.default_rng(seed)
-    t = history_times(0.0, SAMLConfig().profile_obj)
-    agents = []
-    for i in range(num_neighbours + 1):
-        lane = 4 if i == 0 else int(rng.integers(0, 9))
-        x0 = 0.0 if i == 0 else float(rng.uniform(-70.0, 70.0))
-        speed = float(rng.uniform(20.0, 32.0))
-        sway = float(rng.uniform(-0.3, 0.3))
-        x = x0 + speed * (t - t[-1])
-        y = lane * 3.5 + sway * np.sin(0.5 * t)
-        agents.append(AgentTrack(f"a{i}", "vehicle", t, x, y))
-    xs = np.linspace(-150.0, 150.0, 121)
-    lanes = [Lane(f"l{j}", np.stack([xs, np.full_like(xs, j * 3.5)], -1))
-             for j in range(num_lane_lines)]
-    return Scene("bench", agents, lanes, ["a0"], t_now=float(t[-1]), source="bench")
+from model.export.bench import typical_scene
+from model.transforms import build_sample, collate
 
 
 def _time_ms(fn: Callable[[], object], runs: int, warmup: int) -> tuple[float, float]:
@@ -81,7 +59,7 @@ def main(argv: list[str] | None = None) -> None:
 
     torch.manual_seed(0)
     model = SAML(cfg).eval()
-    batch = collate([build_sample(typical_scene(), "a0", profile)])
+    batch = collate([build_sample(typical_scene(profile), "target", profile)])
     agents = int(batch.hist_mask.any(-1).sum())
     lanes = int(batch.lane_mask.any(-1).sum())
     print(f"scene: hist {tuple(batch.hist.shape)} ({agents} observed agents), lanes "
