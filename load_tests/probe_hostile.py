@@ -493,8 +493,21 @@ def _summary(outcomes: list[str]) -> str:
 
 
 # ---- finding 4: client hang-ups ----------------------------------------------------------------------
+async def _log_quiet(server, quiet_s: float = 1.0, max_s: float = 15.0) -> None:
+    """Wait until the server has logged nothing for ``quiet_s`` (at most ``max_s``): the earlier
+    probes' connections and streams close seconds later (idle limits), and their lines must not
+    be counted as the next probe's."""
+    deadline = time.monotonic() + max_s
+    count, since = len(server.lines), time.monotonic()
+    while time.monotonic() < deadline and time.monotonic() - since < quiet_s:
+        await asyncio.sleep(0.1)
+        if len(server.lines) != count:
+            count, since = len(server.lines), time.monotonic()
+
+
 async def probe_hangup(ctx: ProbeContext, http: httpx.AsyncClient) -> None:
     """A client that sends half of a 100 kB body and closes the connection."""
+    await _log_quiet(ctx.server)
     before = await scrape(http)
     lines0 = len(ctx.server.lines)
     host, port = ctx.host_port
