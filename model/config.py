@@ -15,6 +15,7 @@ from typing import Any
 
 ABLATIONS = ("none", "no_btp", "no_iae", "no_csm", "no_maml")
 REG_LOSSES = ("laplace_nll", "mse", "mse_laplace")
+KINEMATIC_PRIORS = ("cv", "acceleration")
 
 
 @dataclass(frozen=True)
@@ -144,6 +145,10 @@ class SAMLConfig:
     # "laplace_nll" (locations and scales by the Laplace likelihood) or "mse_laplace" (locations
     # by squared error, scales by the Laplace likelihood at the detached locations).
     reg_loss: str = "mse_laplace"
+    # The decoder's physical prior: "acceleration" (constant velocity plus the recent acceleration
+    # with learned per-step gains; model/saml/decoder.py) or "cv" (constant velocity alone, the
+    # prior of checkpoints written before the option existed).
+    kinematic_prior: str = "acceleration"
     lambda_cls: float = 1.0
     # Mode-classification target: "hard" = one-hot on the best mode (the paper's WTA); "soft" =
     # softmax(-ADE_k / cls_temperature) over modes (detached), which also tells the classifier
@@ -165,6 +170,8 @@ class SAMLConfig:
             raise ValueError(f"ablation must be one of {ABLATIONS}, got {self.ablation!r}")
         if self.reg_loss not in REG_LOSSES:
             raise ValueError(f"reg_loss must be one of {REG_LOSSES}, got {self.reg_loss!r}")
+        if self.kinematic_prior not in KINEMATIC_PRIORS:
+            raise ValueError(f"kinematic_prior must be one of {KINEMATIC_PRIORS}, got {self.kinematic_prior!r}")
         if self.cls_target not in ("hard", "soft"):
             raise ValueError(f"cls_target must be 'hard' or 'soft', got {self.cls_target!r}")
         if self.cls_temperature <= 0:
@@ -185,7 +192,8 @@ class SAMLConfig:
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"unknown SAMLConfig fields: {sorted(unknown)}")
-        return cls(**d)
+        # configs written before the acceleration prior existed were constant velocity
+        return cls(**{"kinematic_prior": "cv", **d})
 
     def replace(self, **kw: Any) -> "SAMLConfig":
         return replace(self, **kw)

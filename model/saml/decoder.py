@@ -7,6 +7,14 @@ extrapolation of the target's current velocity plus a learned offset,
 frame. On small real data (see the shared data README) predicting a residual on a physical
 prior was the only variant that never fell below constant velocity.
 
+With ``cfg.kinematic_prior = "acceleration"`` the prior also carries the target's recent
+acceleration ``a0`` (its mean over the last second of history, as the "ca" baseline):
+``loc[t] = v0 t + a0 t gain[t] + offset[t]`` with one learned gain per future step, initialised
+to an acceleration that decays over ``ACCELERATION_DECAY_S`` (``damped_acceleration_gain``). On
+clean simulated kinematics that prior alone is far ahead of constant velocity at every horizon,
+while on noisy recorded positions the gains can learn to shrink towards 0 (constant velocity);
+figures in ``docs/results/training_recipe.md``.
+
 The head predicts the offset as a velocity residual ``dv`` (m/s) per step, integrated as
 ``offset[t] = dt * sum_{u <= t} dv[u]``: the outputs stay O(1) while the offsets grow with the
 horizon, and the trajectories stay smooth. (On the one-batch overfit test this reached a
@@ -35,6 +43,33 @@ from model.config import SAMLConfig
 
 MIN_SCALE = 1e-3  # metres; the Laplace scale is softplus(.) + MIN_SCALE
 OFFSET_INIT_STD = 0.01  # init std of the offset head's last layer (near-CV start, modes distinct)
+ACCELERATION_WINDOW_S = 1.0  # history the acceleration prior averages over (as the "ca" baseline)
+ACCELERATION_DECAY_S = 1.0  # initial decay time of the acceleration prior (see the module docstring)
+
+
+def recent_acceleration(hist: Tensor, hist_mask: Tensor, dt: float,
+                        seconds: float = ACCELERATION_WINDOW_S) -> Tensor:
+    """The target's mean acceleration over its last ``seconds`` of history, ``[B, 2]`` m/s^2 in
+    the target frame, from the velocity features ``hist[:, 0, :, 2:4]`` of consecutive valid
+    steps (0 where fewer than two are valid).
+
+    Args: hist ``[B, N, T, F]``; hist_mask ``[B, N, T]`` bool.
+    """
+    steps = hist.shape[2]
+    n = max(2, min(steps, round(seconds / dt) + 1))
+    v = hist[:, 0, steps - n:, 2:4]  # [B, n, 2]
+    ok = hist_mask[:, 0, steps - n:].to(v.dtype)
+    pair = ok[:, 1:] * ok[:, :-1]  # [B, n - 1]
+    dv = torch.where(pair[..., None] > 0, v[:, 1:] - v[:, :-1], torch.zeros_like(v[:, 1:]))
+    return dv.sum(1) / pair.sum(1, keepdim=True).clamp(min=1.0) / dt
+
+
+def damped_acceleration_gain(future_steps: int, dt: float, tau: float = ACCELERATION_DECAY_S) -> Tensor:
+    """``[Tf]`` per-step gains ``g(t) / t`` of an acceleration that decays with time constant
+    ``tau``: ``x(t) = v0 t + a0 g(t)``, ``g(t) = tau (t - tau (1 - exp(-t / tau)))`` (about
+    ``t^2 / 2`` for ``t << tau``, a velocity change of ``a0 tau`` for ``t >> tau``)."""
+    t = torch.arange(1, future_steps + 1, dtype=torch.float32) * dt
+    return tau * (1.0 - tau * (1.0 - torch.exp(-t / tau)) / t)
 
 
 def constant_velocity_prior(v0: Tensor, future_steps: int, dt: float) -> Tensor:
@@ -45,7 +80,7 @@ def constant_velocity_prior(v0: Tensor, future_steps: int, dt: float) -> Tensor:
 
 
 class MultimodalDecoder(nn.Module):
-    """``F_v [B, K, D]`` and ``v0 [B, 2]`` -> loc ``[B, K, Tf, 2]``, scale ``[B, K, Tf, 2]``
+    """``F_v [B, K, D]``, ``v0 [B, 2]`` and ``a0 [B, 2]`` -> loc ``[B, K, Tf, 2]``, scale ``[B, K, Tf, 2]``
     (> 0), logits ``[B, K]``, prob ``[B, K]`` (softmax over modes)."""
 
     def __init__(self, cfg: SAMLConfig) -> None:
@@ -65,6 +100,9 @@ class MultimodalDecoder(nn.Module):
         self.mode_head = nn.Sequential(nn.Linear(d, d), nn.ReLU(), nn.Linear(d, 1, bias=False))
         nn.init.normal_(self.offset_head[-1].weight, std=OFFSET_INIT_STD)
         nn.init.zeros_(self.offset_head[-1].bias)
+        self.kinematic_prior = cfg.kinematic_prior
+        if self.kinematic_prior == "acceleration":
+            self.acceleration_gain = nn.Parameter(damped_acceleration_gain(self.future_steps, self.dt))
         self.factor_gru_input = True  # eager training only: see the module docstring
 
     def factored_gru(self, flat: Tensor, h0: Tensor) -> Tensor:
@@ -103,8 +141,17 @@ class MultimodalDecoder(nn.Module):
         scales = F.softplus(self.scale_head(out)).reshape(-1, k, tf, 2) + MIN_SCALE
         return offsets, scales
 
-    def forward(self, f_v: Tensor, v0: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    def prior(self, v0: Tensor, a0: Tensor) -> Tensor:
+        """The physical prior ``[B, 1, Tf, 2]`` the modes are offsets from: constant velocity
+        ``v0 t``, plus ``a0 t gain[t]`` with the learned per-step gains for ``"acceleration"``."""
+        loc = constant_velocity_prior(v0, self.future_steps, self.dt)
+        if self.kinematic_prior == "acceleration":
+            t = torch.arange(1, self.future_steps + 1, dtype=a0.dtype, device=a0.device) * self.dt
+            loc = loc + a0[:, None, None, :] * (t * self.acceleration_gain)[None, None, :, None]
+        return loc
+
+    def forward(self, f_v: Tensor, v0: Tensor, a0: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         offsets, scale = self.offsets_and_scales(f_v)
-        loc = constant_velocity_prior(v0, self.future_steps, self.dt) + offsets
+        loc = self.prior(v0, a0) + offsets
         logits = self.mode_head(f_v)[..., 0]
         return loc, scale, logits, torch.softmax(logits, dim=-1)

@@ -33,7 +33,7 @@ from torch import Tensor, nn
 
 from model.config import SAMLConfig
 from model.lane_sharing import gather_shared_shapes
-from model.saml.decoder import MultimodalDecoder
+from model.saml.decoder import MultimodalDecoder, recent_acceleration
 from model.saml.encoder import InteractionAwareEncoder, PlainGRUEncoder
 from model.saml.meta_memory import MemoryOutput, MetaMemory
 from model.saml.tail_metrics import NUM_INTRINSIC, MetricNormalizer, TailMetrics
@@ -208,7 +208,8 @@ class SAML(nn.Module):
         mem = self.memory(f_m, btp.z_i, btp.z_r, btp.ti)
         category = self.memory.categories(btp.ti)
         v0 = hist[:, 0, -1, 2:4]
-        loc, scale, logits, prob = self.decoder(mem.f_v, v0)
+        a0 = recent_acceleration(hist, hist_mask, self.decoder.dt)
+        loc, scale, logits, prob = self.decoder(mem.f_v, v0, a0)
         pooled = f_m.mean(dim=1)
         if self.training:
             self.memory.momentum_update(pooled.detach(), btp.ti.detach())

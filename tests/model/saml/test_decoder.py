@@ -1,7 +1,14 @@
+import pytest
 import torch
 
 from model.config import SAMLConfig
-from model.saml.decoder import MIN_SCALE, MultimodalDecoder, constant_velocity_prior
+from model.saml.decoder import (
+    MIN_SCALE,
+    MultimodalDecoder,
+    constant_velocity_prior,
+    damped_acceleration_gain,
+    recent_acceleration,
+)
 
 
 def _decoder(seed=0, **kw) -> MultimodalDecoder:
@@ -13,7 +20,7 @@ def test_shapes_positive_scales_and_probabilities_sum_to_one():
     dec = _decoder()
     f_v = torch.randn(3, 6, 64) * 5.0
     v0 = torch.randn(3, 2) * 10.0
-    loc, scale, logits, prob = dec(f_v, v0)
+    loc, scale, logits, prob = dec(f_v, v0, torch.zeros(3, 2))
     assert loc.shape == (3, 6, 25, 2) and scale.shape == (3, 6, 25, 2)
     assert logits.shape == (3, 6) and prob.shape == (3, 6)
     assert (scale >= MIN_SCALE).all()
@@ -26,17 +33,17 @@ def test_scale_stays_positive_for_extreme_features():
     with torch.no_grad():
         for p in dec.scale_head.parameters():
             p.fill_(-50.0)
-    _, scale, _, _ = dec(torch.ones(2, 6, 64), torch.zeros(2, 2))
+    _, scale, _, _ = dec(torch.ones(2, 6, 64), torch.zeros(2, 2), torch.zeros(2, 2))
     assert (scale > 0).all() and torch.allclose(scale, torch.full_like(scale, MIN_SCALE))
 
 
 def test_zero_offsets_give_exactly_the_constant_velocity_prior():
-    dec = _decoder(2, profile="urban", num_modes=10)
+    dec = _decoder(2, profile="urban", num_modes=10, kinematic_prior="cv")
     with torch.no_grad():
         for p in dec.offset_head[-1].parameters():
             p.zero_()
     v0 = torch.tensor([[10.0, 0.0], [3.0, -1.5]])
-    loc, _, _, _ = dec(torch.randn(2, 10, 64), v0)
+    loc, _, _, _ = dec(torch.randn(2, 10, 64), v0, torch.randn(2, 2))
     dt = 0.5
     t = torch.arange(1, 13, dtype=torch.float32) * dt
     assert torch.allclose(loc[0, :, :, 0], (10.0 * t).expand(10, 12))
@@ -46,11 +53,12 @@ def test_zero_offsets_give_exactly_the_constant_velocity_prior():
     assert torch.allclose(loc, constant_velocity_prior(v0, 12, dt).expand_as(loc))
 
 
-def test_fresh_decoder_starts_near_constant_velocity_with_distinct_modes():
-    dec = _decoder(3)
-    v0 = torch.tensor([[20.0, 0.5]])
-    loc, _, _, _ = dec(torch.randn(1, 6, 64), v0)
-    prior = constant_velocity_prior(v0, 25, 0.2)
+@pytest.mark.parametrize("prior", ["cv", "acceleration"])
+def test_fresh_decoder_starts_near_its_prior_with_distinct_modes(prior):
+    dec = _decoder(3, kinematic_prior=prior)
+    v0, a0 = torch.tensor([[20.0, 0.5]]), torch.randn(1, 2)
+    loc, _, _, _ = dec(torch.randn(1, 6, 64), v0, a0)
+    prior = dec.prior(v0, a0)
     deviation = (loc - prior).norm(dim=-1)
     assert deviation.max() < 0.5  # metres
     assert (loc[0, 0] - loc[0, 1]).abs().max() > 1e-4
@@ -59,7 +67,7 @@ def test_fresh_decoder_starts_near_constant_velocity_with_distinct_modes():
 def test_gradients_reach_every_decoder_parameter():
     dec = _decoder(4)
     f_v = torch.randn(2, 6, 64, requires_grad=True)
-    loc, scale, logits, prob = dec(f_v, torch.randn(2, 2))
+    loc, scale, logits, prob = dec(f_v, torch.randn(2, 2), torch.randn(2, 2))
     (loc.square().mean() + scale.mean() + (prob * torch.arange(6.0)).sum()).backward()
     for name, p in dec.named_parameters():
         assert p.grad is not None and torch.isfinite(p.grad).all(), name
@@ -72,7 +80,7 @@ def test_factored_gru_input_gives_the_gru_outputs_and_gradients():
     same weights) computes what ``nn.GRU`` on the concatenated input computes, gradients too."""
     dec = _decoder(5).double().train()
     f_v = torch.randn(3, 6, 64, dtype=torch.float64, requires_grad=True)
-    params = [p for n, p in dec.named_parameters() if not n.startswith("mode_head")]
+    params = [p for n, p in dec.named_parameters() if not n.startswith(("mode_head", "acceleration_gain"))]
     results = []
     for factored in (True, False):
         dec.factor_gru_input = factored
@@ -84,3 +92,43 @@ def test_factored_gru_input_gives_the_gru_outputs_and_gradients():
     torch.testing.assert_close(s1, s2, rtol=0, atol=1e-12)
     for a, b in zip(g1, g2):
         torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-10)
+
+
+def test_recent_acceleration_is_the_mean_velocity_change_of_the_last_second():
+    dt, steps = 0.2, 15
+    t = torch.arange(steps, dtype=torch.float32) * dt
+    hist = torch.zeros(3, 2, steps, 6)
+    hist[0, 0, :, 2] = 20.0 + 1.5 * t  # constant acceleration (1.5, -0.5) m/s^2
+    hist[0, 0, :, 3] = 1.0 - 0.5 * t
+    hist[1, 0, :, 2] = 20.0 + 1.5 * t
+    hist[1, 0, :, 2][t < 1.75] = 100.0  # older than the last second (6 steps): ignored
+    mask = torch.ones(3, 2, steps, dtype=torch.bool)
+    mask[1, 0, -3] = False  # a gap inside the window: only pairs of valid steps count
+    hist[1, 0, -3, 2] = float("nan")
+    mask[2, 0, :-1] = False  # one valid step: no acceleration
+    hist[2, 0, :-1] = float("nan")
+    a0 = recent_acceleration(hist, mask, dt)
+    torch.testing.assert_close(a0[0], torch.tensor([1.5, -0.5]))
+    torch.testing.assert_close(a0[1], torch.tensor([1.5, 0.0]))
+    torch.testing.assert_close(a0[2], torch.zeros(2))
+
+
+def test_zero_offsets_give_the_damped_acceleration_prior():
+    dec = _decoder(6, kinematic_prior="acceleration")
+    with torch.no_grad():
+        for p in dec.offset_head[-1].parameters():
+            p.zero_()
+    v0, a0 = torch.tensor([[20.0, 0.0]]), torch.tensor([[1.0, -2.0]])
+    loc, _, _, _ = dec(torch.randn(1, 6, 64), v0, a0)
+    t = torch.arange(1, 26, dtype=torch.float32) * 0.2
+    g = t - (1.0 - torch.exp(-t))  # tau (t - tau (1 - exp(-t / tau))) at tau = 1 s
+    expected = v0[:, None] * t[:, None] + a0[:, None] * g[:, None]  # [1, Tf, 2]
+    torch.testing.assert_close(loc[0], expected.expand(6, 25, 2))
+    torch.testing.assert_close(damped_acceleration_gain(25, 0.2) * t, g)
+
+
+def test_the_acceleration_gains_are_learned():
+    dec = _decoder(7, kinematic_prior="acceleration")
+    loc, _, _, _ = dec(torch.randn(2, 6, 64), torch.randn(2, 2), torch.randn(2, 2))
+    loc.square().mean().backward()
+    assert dec.acceleration_gain.grad is not None and dec.acceleration_gain.grad.abs().sum() > 0
