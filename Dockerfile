@@ -30,12 +30,15 @@ USER saml
 ENV SAML_HOST=0.0.0.0 \
     SAML_HTTP_PORT=8000 \
     SAML_GRPC_PORT=50051 \
-    SAML_LOG_LEVEL=info
+    SAML_LOG_LEVEL=info \
+    SAML_DOCS=false
 EXPOSE 8000 50051
 
 # Healthy = model loaded and warmed up (/readyz); the start period covers loading and warm-up.
+# With SAML_TLS_CERT set the probe speaks HTTPS to loopback (the certificate names the service,
+# not 127.0.0.1, so it is not verified here); /readyz needs no token.
 HEALTHCHECK --interval=10s --timeout=3s --start-period=60s --retries=3 \
-  CMD ["python", "-c", "import os, urllib.request; urllib.request.urlopen('http://127.0.0.1:%s/readyz' % os.environ.get('SAML_HTTP_PORT', '8000'), timeout=2)"]
+  CMD ["python", "-c", "import os, ssl, urllib.request; tls = bool(os.environ.get('SAML_TLS_CERT')); urllib.request.urlopen(('https' if tls else 'http') + '://127.0.0.1:%s/readyz' % os.environ.get('SAML_HTTP_PORT', '8000'), timeout=2, context=ssl._create_unverified_context() if tls else None)"]
 
 # SIGTERM drains in-flight calls for SAML_GRACE_PERIOD_S (default 10 s) and exits 0.
 STOPSIGNAL SIGTERM

@@ -1,7 +1,8 @@
 """The ``saml`` console script: the model's commands (``model.cli``) plus ``saml serve``.
 
 ``saml serve --checkpoint CKPT | --model FILE [--backend onnx|torchscript|torch]
-[--host H] [--http-port 8000] [--grpc-port 50051] [limits, threads, ...]``; every flag has an
+[--host H] [--http-port 8000] [--grpc-port 50051] [--tls-cert F --tls-key F [--tls-client-ca F]]
+[--auth-token-file F] [--rate-limit RPS [--rate-burst N]] [limits, threads, ...]``; every flag has an
 environment variable ``SAML_<NAME>`` (flags win).
 
 ``saml bench service [--checkpoint CKPT | --model FILE] [--data SHARDS] [--duration 20]
@@ -68,16 +69,31 @@ LIMIT_FLAGS: tuple[tuple[str, type, str], ...] = (
     ("--grpc-max-connection-age-grace", float, "grpc_max_connection_age_grace_s"),
     ("--stream-idle-timeout", float, "stream_idle_timeout_s"),
 )
-SERVE_FLAGS.update({flag[2:].replace("-", "_"): field for flag, _, field in LIMIT_FLAGS})
+# TLS, tokens and rate limits (issue 15), the same way: help and default from the field.
+SECURITY_FLAGS: tuple[tuple[str, type, str], ...] = (
+    ("--tls-cert", Path, "tls_cert"),
+    ("--tls-key", Path, "tls_key"),
+    ("--tls-client-ca", Path, "tls_client_ca"),
+    ("--auth-token-file", Path, "auth_token_file"),
+    ("--rate-limit", float, "rate_limit"),
+    ("--rate-burst", int, "rate_burst"),
+    ("--metrics-open", bool, "metrics_open"),
+    ("--docs", bool, "docs"),
+)
+SERVE_FLAGS.update({flag[2:].replace("-", "_"): field for flag, _, field in LIMIT_FLAGS + SECURITY_FLAGS})
 
 
 def add_limit_flags(sv: argparse.ArgumentParser) -> None:
     """``LIMIT_FLAGS``, each with its setting's description and default as help."""
     from service.settings import ServiceSettings
 
-    for flag, kind, field in LIMIT_FLAGS:
+    for flag, kind, field in LIMIT_FLAGS + SECURITY_FLAGS:
         info = ServiceSettings.model_fields[field]
-        sv.add_argument(flag, type=kind, help=f"{info.description} (default {info.default}; SAML_{field.upper()})")
+        help_text = f"{info.description} (default {info.default}; SAML_{field.upper()})"
+        if kind is bool:
+            sv.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=help_text)
+        else:
+            sv.add_argument(flag, type=kind, help=help_text)
 
 
 def add_serve_command(sub: argparse._SubParsersAction) -> None:
@@ -149,6 +165,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
         for err in e.errors(include_url=False):
             where = ".".join(str(p) for p in err["loc"]) or "settings"
             print(f"saml serve: error: {where}: {err['msg']}", file=sys.stderr)
+        return 2
+    from service.security import AccessPolicy, TokenFileError
+
+    try:
+        AccessPolicy.from_settings(settings)
+    except TokenFileError as e:
+        print(f"saml serve: error: {e}", file=sys.stderr)
         return 2
     try:
         settings = with_exported_checkpoint(settings)

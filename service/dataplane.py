@@ -44,6 +44,7 @@ from model.inference.predictor import OrtOptions, Predictor, TargetPrediction, T
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
 from service.lanes import check_lane_budget, crop_lanes, crop_radius
 from service.observability import ServiceMetrics
+from service.security import AccessPolicy
 from service.schemas import (FieldError, InvalidRequest, LaneIn, ModelCardOut, ModelInfoOut, ModeOut,
                              PredictionOut, PredictRequest, PredictResponse, errors_from_validation)
 from service.settings import ServiceSettings
@@ -453,6 +454,7 @@ class DataPlane:
         self.settings = settings
         self.metrics = metrics
         self.limits = Limits.from_settings(settings)
+        self.access = AccessPolicy.from_settings(settings)
         self.predictor: Predictor | None = None
         self.load_error: str | None = None
         self.warmed = False

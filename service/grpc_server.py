@@ -37,6 +37,7 @@ with huge ids echoed in them, lists the first errors and a ``body`` entry counti
 from __future__ import annotations
 
 import asyncio
+import inspect
 import json
 import logging
 from dataclasses import dataclass
@@ -52,6 +53,7 @@ from service._proto import forecaster_pb2_grpc as pb_grpc
 from service.dataplane import (DataPlane, DeadlineExceeded, ModelUnavailable, Overloaded, RequestShape, ServiceError,
                                check_shape, new_error_id)
 from service.observability import Stopwatch
+from service.security import OPEN_GRPC_SERVICES
 from service.schemas import FieldError, FrameIn, InvalidRequest, PayloadTooLarge, PredictionOut, PredictRequest
 from service.streaming import FrameAnswer, FrameErrorOut, StreamState, frame_shape, process_frame
 
@@ -487,13 +489,75 @@ def server_options(settings) -> list[tuple[str, int]]:
     return options
 
 
+class AccessInterceptor(grpc.aio.ServerInterceptor):
+    """Bearer-token authentication (metadata ``authorization: Bearer <token>``) and per-client
+    rate limits (``service.security``) before a call reaches its servicer: ``UNAUTHENTICATED``
+    or ``RESOURCE_EXHAUSTED`` with a ``retry-after`` trailer. The health service stays open. The
+    check runs inside the wrapped handler because only the call's context knows its peer."""
+
+    def __init__(self, dataplane: DataPlane) -> None:
+        self.policy = dataplane.access
+        self.metrics = dataplane.metrics
+
+    async def intercept_service(self, continuation, handler_call_details):
+        handler = await continuation(handler_call_details)
+        if handler is None or handler_call_details.method.startswith(OPEN_GRPC_SERVICES):
+            return handler
+        if handler.unary_unary is not None:
+            return handler._replace(unary_unary=self._guard_unary(handler.unary_unary))
+        if handler.stream_stream is not None:
+            return handler._replace(stream_stream=self._guard_stream(handler.stream_stream))
+        return handler  # no such method in this service today
+
+    async def _refuse(self, context: grpc.aio.ServicerContext) -> None:
+        """Abort the call if the policy refuses it (returns when it is allowed)."""
+        metadata = dict(context.invocation_metadata() or ())
+        refusal = self.policy.check(metadata.get("authorization"), peer_address(context.peer()))
+        if refusal is None:
+            return
+        unauthenticated = refusal.reason == "unauthenticated"
+        code = grpc.StatusCode.UNAUTHENTICATED if unauthenticated else grpc.StatusCode.RESOURCE_EXHAUSTED
+        self.metrics.refused.labels(TRANSPORT, refusal.reason).inc()
+        self.metrics.errors.labels(TRANSPORT, code.name).inc()
+        trailer = () if unauthenticated else (("retry-after", str(refusal.retry_after_s)),)
+        await context.abort(code, refusal.message, trailing_metadata=trailer)
+
+    def _guard_unary(self, behaviour):
+        async def guarded(request, context):
+            await self._refuse(context)
+            return await behaviour(request, context)
+        return guarded
+
+    def _guard_stream(self, behaviour):
+        if inspect.isasyncgenfunction(behaviour):
+            async def guarded_generator(request_iterator, context):
+                await self._refuse(context)
+                async for answer in behaviour(request_iterator, context):
+                    yield answer
+            return guarded_generator
+
+        async def guarded(request_iterator, context):
+            await self._refuse(context)
+            return await behaviour(request_iterator, context)
+        return guarded
+
+
+def server_credentials(settings) -> grpc.ServerCredentials:
+    """TLS credentials from ``tls_cert``/``tls_key``; with ``tls_client_ca`` every client must
+    present a certificate signed by it (mutual TLS)."""
+    ca = settings.tls_client_ca.read_bytes() if settings.tls_client_ca is not None else None
+    return grpc.ssl_server_credentials([(settings.tls_key.read_bytes(), settings.tls_cert.read_bytes())],
+                                       root_certificates=ca, require_client_auth=ca is not None)
+
+
 class GrpcService:
     """The ``grpc.aio`` server with the forecaster, health and reflection services."""
 
     def __init__(self, dataplane: DataPlane) -> None:
         self.dataplane = dataplane
         settings = dataplane.settings
-        self.server = grpc.aio.server(options=server_options(settings))
+        interceptors = [AccessInterceptor(dataplane)] if dataplane.access.active else []
+        self.server = grpc.aio.server(options=server_options(settings), interceptors=interceptors)
         add_forecaster(MotionForecasterServicer(dataplane), self.server)
         self.health = health.aio.HealthServicer()
         health_pb2_grpc.add_HealthServicer_to_server(self.health, self.server)
@@ -505,7 +569,11 @@ class GrpcService:
         """Bind and start (health NOT_SERVING until ``set_serving``); returns the bound port."""
         await self.set_serving(False)
         try:
-            self.port = self.server.add_insecure_port(f"{host}:{port}")
+            settings = self.dataplane.settings
+            if settings.tls_cert is not None:
+                self.port = self.server.add_secure_port(f"{host}:{port}", server_credentials(settings))
+            else:
+                self.port = self.server.add_insecure_port(f"{host}:{port}")
         except RuntimeError as e:
             raise OSError(f"cannot bind the gRPC port {host}:{port}: {e}") from e
         if self.port == 0:

@@ -36,9 +36,10 @@ PREDICTION_ENDPOINTS = ("/predict", "Predict", "StreamPredict")
 # fires a rate alert.
 FORECAST_ENDPOINTS = (("rest", "/predict"), ("grpc", "Predict"), ("grpc", "StreamPredict"))
 OK_STATUS = {"rest": "200", "grpc": "OK"}
-ERROR_CODES = {"rest": ("408", "413", "415", "422", "500", "503", "504"),
-               "grpc": ("INVALID_ARGUMENT", "RESOURCE_EXHAUSTED", "UNAVAILABLE", "DEADLINE_EXCEEDED",
-                        "INTERNAL")}
+ERROR_CODES = {"rest": ("401", "408", "413", "415", "422", "429", "500", "503", "504"),
+               "grpc": ("INVALID_ARGUMENT", "UNAUTHENTICATED", "RESOURCE_EXHAUSTED", "UNAVAILABLE",
+                        "DEADLINE_EXCEEDED", "INTERNAL")}
+REFUSAL_REASONS = ("unauthenticated", "rate_limited")  # service.security.Refusal.reason
 FRAME_OUTCOMES = ("predicted", "skipped", "rejected")  # service.streaming.FrameAnswer.outcome
 SKIP_REASONS = ("insufficient_history", "not_in_frame", "unknown_agent")  # service.streaming.SKIP_*
 NO_TAIL_EVENT = "none"
@@ -107,6 +108,8 @@ class ServiceMetrics:
         self.client_disconnects = Counter("saml_client_disconnects",
                                           "Calls whose client went away before the answer (REST 499, gRPC "
                                           "CANCELLED); not errors.", ["transport"], registry=r)
+        self.refused = Counter("saml_refused", "Calls refused before any work: no valid token, or over "
+                               "the client's rate limit.", ["transport", "reason"], registry=r)
         self.streams_ended = Counter("saml_streams_ended", "StreamPredict streams by how they ended.",
                                      ["reason"], registry=r)
         self.connections_closed = Counter("saml_connections_closed",
@@ -135,6 +138,8 @@ class ServiceMetrics:
             self.client_disconnects.labels(transport)
             for code in ERROR_CODES[transport]:
                 self.errors.labels(transport, code)
+            for reason in REFUSAL_REASONS:
+                self.refused.labels(transport, reason)
         for transport, endpoint in FORECAST_ENDPOINTS:
             self.budget_misses.labels(transport, endpoint)
             self.request_latency.labels(transport, endpoint, OK_STATUS[transport])

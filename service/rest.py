@@ -156,6 +156,39 @@ class BodyReader:
             raise ClientDisconnected(f"{self.received} of {declared} body bytes received") from None
 
 
+# ---- access -------------------------------------------------------------------------------------
+class AccessMiddleware:
+    """Bearer-token authentication and per-client rate limits (``service.security``) before any
+    route runs: 401 + ``WWW-Authenticate: Bearer`` or 429 + ``Retry-After``, the body unread.
+    The health probes (and ``/metrics`` unless closed) are always answered."""
+
+    def __init__(self, app: ASGIApp, dataplane: DataPlane) -> None:
+        self.app = app
+        self.policy = dataplane.access
+        self.metrics = dataplane.metrics
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or self.policy.is_open_http(scope.get("path", "")):
+            await self.app(scope, receive, send)
+            return
+        headers = dict(scope.get("headers") or ())
+        authorization = headers.get(b"authorization", b"").decode("latin-1") or None
+        client = scope.get("client")
+        refusal = self.policy.check(authorization, client[0] if client else "?")
+        if refusal is None:
+            await self.app(scope, receive, send)
+            return
+        self.metrics.refused.labels(TRANSPORT, refusal.reason).inc()
+        if refusal.reason == "unauthenticated":
+            response = error_response(401, "unauthenticated", refusal.message,
+                                      [FieldError("authorization", refusal.message)],
+                                      {"WWW-Authenticate": "Bearer"})
+        else:
+            response = error_response(429, "rate_limited", refusal.message,
+                                      headers={"Retry-After": str(refusal.retry_after_s)})
+        await response(scope, receive, send)
+
+
 # ---- metrics ------------------------------------------------------------------------------------
 class MetricsMiddleware:
     """Request latency, in-flight and error metrics for every HTTP request (pure ASGI, so the
@@ -214,14 +247,18 @@ def create_app(dataplane: DataPlane) -> FastAPI:
     settings = dataplane.settings
     limits = dataplane.limits
     budget = BodyBudget(settings.max_buffered_body_bytes)
+    docs = {} if settings.docs else {"docs_url": None, "redoc_url": None, "openapi_url": None}
     app = FastAPI(
-        title="SAML motion forecasting", version=_model_pkg.__version__,
+        title="SAML motion forecasting", version=_model_pkg.__version__, **docs,
         description="Multimodal trajectory forecasts with the SAML Tail Index (v1 JSON contract). "
                     "Bad input gets 422 naming the field; a body that is not application/json 415; an "
-                    "oversize body 413; a body that does not arrive in time 408; a model that is not "
+                    "oversize body 413; a body that does not arrive in time 408; no valid bearer token (when "
+                    "the server requires one) 401; a client over its rate limit 429; a model that is not "
                     "ready, an overloaded server, a call past its deadline or a failing model 503.")
     app.state.dataplane = dataplane
     app.state.body_budget = budget
+    if dataplane.access.active:
+        app.add_middleware(AccessMiddleware, dataplane=dataplane)
     app.add_middleware(CloseUnreadBodies)
     app.add_middleware(MetricsMiddleware, dataplane=dataplane)
 

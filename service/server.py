@@ -64,6 +64,14 @@ def bind_socket(host: str, port: int) -> socket.socket:
     return sock
 
 
+def tls_options(s: ServiceSettings) -> dict[str, str]:
+    """uvicorn's HTTPS options. The client CA is gRPC's alone: HTTP probes (kubelet, balancers)
+    cannot present a client certificate, so HTTPS verifies the server only."""
+    if s.tls_cert is None:
+        return {}
+    return {"ssl_certfile": str(s.tls_cert), "ssl_keyfile": str(s.tls_key)}
+
+
 class ServiceRuntime:
     """The REST and gRPC servers over one ``DataPlane``."""
 
@@ -105,7 +113,8 @@ class ServiceRuntime:
                                     s.retry_after_s, self.metrics)
         config = uvicorn.Config(self.app, log_config=None, log_level=s.log_level, access_log=False,
                                 timeout_graceful_shutdown=max(s.grace_period_s, 0.1), lifespan="off",
-                                http=protocol, timeout_keep_alive=s.http_keepalive_timeout_s)
+                                http=protocol, timeout_keep_alive=s.http_keepalive_timeout_s,
+                                server_header=False, **tls_options(s))
         self._uvicorn = _EmbeddedUvicorn(config)
         self._uvicorn_task = asyncio.create_task(self._uvicorn.serve(sockets=[sock]))
         while not self._uvicorn.started:

@@ -38,6 +38,21 @@ class ServiceSettings(BaseSettings):
     grpc_port: int = Field(50051, ge=0, le=65535, description="0: any free port (logged)")
     grace_period_s: float = Field(10.0, ge=0, description="drain time for in-flight calls on SIGTERM")
 
+    # --- security ----------------------------------------------------------------------------
+    tls_cert: Path | None = Field(None, description="PEM certificate (chain) of the server: HTTPS and gRPC over TLS")
+    tls_key: Path | None = Field(None, description="PEM private key of tls_cert")
+    tls_client_ca: Path | None = Field(None, description="PEM CA bundle: clients must present a certificate it "
+                                                         "signed (mutual TLS)")
+    auth_token_file: Path | None = Field(None, description="bearer tokens, one a line (re-read when it changes); "
+                                                           "with it or SAML_AUTH_TOKENS every route but the "
+                                                           "health probes needs 'Authorization: Bearer <token>'")
+    metrics_open: bool = Field(True, description="/metrics answers without a token when authentication is on")
+    docs: bool = Field(True, description="serve /docs, /redoc and /openapi.json")
+    rate_limit: float | None = Field(None, gt=0, description="calls per second per client (its token, else its "
+                                                             "address); past it 429 / RESOURCE_EXHAUSTED")
+    rate_burst: int | None = Field(None, ge=1, description="calls a client may make at once (default: "
+                                                           "max(1, rate_limit))")
+
     # --- CPU work ----------------------------------------------------------------------------
     workers: int = Field(1, ge=1, le=64, description="inference threads (the bounded executor)")
     intra_op_threads: int | None = Field(None, ge=1, le=256,
@@ -132,6 +147,12 @@ class ServiceSettings(BaseSettings):
     def _one_model(self) -> "ServiceSettings":
         if self.checkpoint is not None and self.model is not None:
             raise ValueError("give either checkpoint or model, not both")
+        if (self.tls_cert is None) != (self.tls_key is None):
+            raise ValueError("give tls_cert and tls_key together")
+        if self.tls_client_ca is not None and self.tls_cert is None:
+            raise ValueError("tls_client_ca needs tls_cert and tls_key")
+        if self.rate_burst is not None and self.rate_limit is None:
+            raise ValueError("rate_burst needs rate_limit")
         if self.max_body_bytes is None:
             self.max_body_bytes = self.largest_request_bytes()
         return self
@@ -169,6 +190,11 @@ class ServiceSettings(BaseSettings):
                 + self.max_targets * (string(self.max_id_length) + 2))
 
     # ------------------------------------------------------------------------------------------
+    def resolved_rate_burst(self) -> int:
+        if self.rate_burst is not None:
+            return self.rate_burst
+        return max(1, round(self.rate_limit or 1))
+
     def model_path(self) -> Path | None:
         return self.checkpoint if self.checkpoint is not None else self.model
 

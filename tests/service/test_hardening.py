@@ -411,11 +411,15 @@ def test_a_grpc_client_cancelling_its_stream_is_one_info_line_and_no_error(harde
             await call.read()
             call.cancel()
 
+    def client_ends(m) -> float:
+        # the handler sees the end of the client's side, or (a busy loop) is cancelled first
+        return (m.value("saml_streams_ended_total", reason="client_closed")
+                + m.value("saml_streams_ended_total", reason="cancelled"))
+
     before = metrics(hardened)
     asyncio.run(scenario())
     deadline = time.monotonic() + 10
-    while metrics(hardened).value("saml_streams_ended_total", reason="client_closed") == \
-            before.value("saml_streams_ended_total", reason="client_closed"):
+    while client_ends(metrics(hardened)) == client_ends(before):
         assert time.monotonic() < deadline, "the stream's end was not counted"
         time.sleep(0.05)
     after = metrics(hardened)
