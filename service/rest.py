@@ -1,5 +1,6 @@
 """REST adapter (FastAPI): ``POST /predict``, ``GET /healthz``, ``/readyz``, ``/metrics``,
-``/v1/model`` and the OpenAPI docs (``/docs``, ``/openapi.json``).
+``/v1/model``, the OpenAPI docs (``/docs``, ``/openapi.json``) and the Open Inference Protocol's
+``/v2/...`` routes (``service.open_inference``).
 
 The body of ``POST /predict`` is read here and handed, unparsed, to the data plane, which parses
 it in the inference pool. Before that, in this order: the media type must be ``application/json``
@@ -18,6 +19,7 @@ line carries too).
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 from typing import Any, AsyncIterator
 
@@ -32,14 +34,17 @@ from service.connections import CloseUnreadBodies
 from service.dataplane import (DataPlane, DeadlineExceeded, ModelUnavailable, Overloaded, ServiceError,
                                new_error_id)
 from service.observability import CONTENT_TYPE_LATEST, Stopwatch
+from service.open_inference import add_open_inference_routes
 from service.schemas import (HIGHWAY_REQUEST_EXAMPLE, RESPONSE_EXAMPLE, SPEC_REQUEST_EXAMPLE, ErrorOut,
                              FieldError, InvalidRequest, JsonShapeCounter, ModelCardOut, PayloadTooLarge,
                              PredictRequest, PredictResponse, UnsupportedMediaType)
 
 log = logging.getLogger("saml.service.rest")
 
-ROUTES = ("/predict", "/healthz", "/readyz", "/metrics", "/v1/model", "/docs", "/openapi.json")
-PROBES = ("/healthz", "/readyz")  # a 503 from a probe is an answer, not an error
+ROUTES = ("/predict", "/healthz", "/readyz", "/metrics", "/v1/model", "/docs", "/openapi.json",
+          "/v2/health/live", "/v2/health/ready", "/v2/models/saml", "/v2/models/saml/ready",
+          "/v2/models/saml/infer")
+PROBES = ("/healthz", "/readyz", "/v2/health/ready", "/v2/models/saml/ready")  # a 503 from a probe is an answer
 TRANSPORT = "rest"
 CLIENT_CLOSED = 499  # nginx's status for a client that closed the connection before the answer
 RETRYABLE = (Overloaded, ModelUnavailable, DeadlineExceeded)
@@ -154,6 +159,16 @@ class BodyReader:
         except ClientDisconnect:
             declared = "?" if self.declared is None else self.declared
             raise ClientDisconnected(f"{self.received} of {declared} body bytes received") from None
+
+
+class _Uncounted:
+    """The body counter of bodies that are not v1 JSON (the Open Inference Protocol's tensors):
+    only the byte limits apply."""
+
+    errors: list[FieldError] = []
+
+    def feed(self, chunk: bytes) -> bool:
+        return False
 
 
 # ---- access -------------------------------------------------------------------------------------
@@ -315,6 +330,16 @@ def create_app(dataplane: DataPlane) -> FastAPI:
         finally:
             reader.release()
         return Response(resp.model_dump_json(), media_type="application/json")
+
+    @contextlib.asynccontextmanager
+    async def read_tensor_body(request: Request) -> AsyncIterator[bytes]:
+        reader = BodyReader(request, settings.max_body_bytes, settings.http_body_timeout_s, budget, _Uncounted())
+        try:
+            yield await reader.read()
+        finally:
+            reader.release()
+
+    add_open_inference_routes(app, dataplane, read_tensor_body)
 
     @app.get("/healthz", summary="Liveness: the process serves HTTP")
     async def healthz() -> dict[str, str]:
