@@ -1,4 +1,5 @@
-"""Generate the gRPC Python code of ``proto/saml/v1/*.proto`` into ``service/_proto/``.
+"""Generate the gRPC Python code of ``proto/saml/v1/forecaster.proto`` and the Open Inference
+Protocol's ``proto/inference/grpc_predict_v2.proto`` into ``service/_proto/``.
 
 ``python -m service.codegen`` regenerates; ``--check`` exits 1 when the generated code is missing
 or older than the proto. The server calls ``ensure_generated()`` at start: it regenerates stale
@@ -27,7 +28,7 @@ from pathlib import Path
 PACKAGE_DIR = Path(__file__).resolve().parent
 PROTO_ROOT = PACKAGE_DIR.parent / "proto"
 OUT_DIR = PACKAGE_DIR / "_proto"
-PROTO_FILES: tuple[str, ...] = ("saml/v1/forecaster.proto",)
+PROTO_FILES: tuple[str, ...] = ("saml/v1/forecaster.proto", "inference/grpc_predict_v2.proto")
 GENERATED_PACKAGE = "service._proto"
 STAMP_FILE = "_stamp.py"
 
@@ -52,8 +53,9 @@ def generated_modules(rel: str) -> list[str]:
 
 
 def _rewrite_imports(text: str) -> str:
-    """``from saml.v1 import x_pb2 as alias`` -> ``from service._proto import x_pb2 as alias``."""
-    return re.sub(r"^from saml\.v1 import (\w+_pb2)", rf"from {GENERATED_PACKAGE} import \1", text,
+    """``from saml.v1 import x_pb2 as alias`` (or ``from inference import ...``) ->
+    ``from service._proto import x_pb2 as alias``."""
+    return re.sub(r"^from (?:saml\.v1|inference) import (\w+_pb2)", rf"from {GENERATED_PACKAGE} import \1", text,
                   flags=re.MULTILINE)
 
 

@@ -53,6 +53,8 @@ from service._proto import forecaster_pb2_grpc as pb_grpc
 from service.dataplane import (DataPlane, DeadlineExceeded, ModelUnavailable, Overloaded, RequestShape, ServiceError,
                                check_shape, new_error_id)
 from service.observability import Stopwatch
+from service.open_inference_grpc import SERVICE_NAME as INFERENCE_SERVICE_NAME
+from service.open_inference_grpc import add_inference_service
 from service.security import OPEN_GRPC_SERVICES
 from service.schemas import FieldError, FrameIn, InvalidRequest, PayloadTooLarge, PredictionOut, PredictRequest
 from service.streaming import FrameAnswer, FrameErrorOut, StreamState, frame_shape, process_frame
@@ -559,10 +561,11 @@ class GrpcService:
         interceptors = [AccessInterceptor(dataplane)] if dataplane.access.active else []
         self.server = grpc.aio.server(options=server_options(settings), interceptors=interceptors)
         add_forecaster(MotionForecasterServicer(dataplane), self.server)
+        add_inference_service(dataplane, self.server)
         self.health = health.aio.HealthServicer()
         health_pb2_grpc.add_HealthServicer_to_server(self.health, self.server)
         reflection.enable_server_reflection(
-            (SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME), self.server)
+            (SERVICE_NAME, INFERENCE_SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME), self.server)
         self.port: int | None = None
 
     async def start(self, host: str, port: int) -> int:

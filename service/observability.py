@@ -30,11 +30,12 @@ TAIL_INDEX_BUCKETS: tuple[float, ...] = (
 )
 TRANSPORTS = ("rest", "grpc")
 # Endpoints that forecast (the latency budget applies to them, not to probes and scrapes).
-PREDICTION_ENDPOINTS = ("/predict", "Predict", "StreamPredict")
+PREDICTION_ENDPOINTS = ("/predict", "Predict", "StreamPredict", "/v2/models/saml/infer", "ModelInfer")
 # Label values every labelled counter the dashboard and the alerts read starts with, at 0: a series
 # that appears only at its first increment reads "No data" in Grafana and an absent series never
 # fires a rate alert.
-FORECAST_ENDPOINTS = (("rest", "/predict"), ("grpc", "Predict"), ("grpc", "StreamPredict"))
+FORECAST_ENDPOINTS = (("rest", "/predict"), ("grpc", "Predict"), ("grpc", "StreamPredict"),
+                      ("rest", "/v2/models/saml/infer"), ("grpc", "ModelInfer"))
 OK_STATUS = {"rest": "200", "grpc": "OK"}
 ERROR_CODES = {"rest": ("401", "408", "413", "415", "422", "429", "500", "503", "504"),
                "grpc": ("INVALID_ARGUMENT", "UNAUTHENTICATED", "RESOURCE_EXHAUSTED", "UNAVAILABLE",

@@ -145,24 +145,36 @@ def parse_infer_body(body: bytes, header_length: str | None) -> InferCall:
     specs = header.get("inputs") if isinstance(header, dict) else None
     if not isinstance(specs, list) or not specs:
         raise _bad("inputs", "a non-empty list of tensors is required")
-    inputs: dict[str, np.ndarray | list[str]] = {}
+    tensors: list[tuple[dict[str, Any], bytes | None]] = []
     at = 0
     for i, spec in enumerate(specs):
-        name = spec.get("name") if isinstance(spec, dict) else None
-        if name not in INPUTS and name != REQUEST_TENSOR:
-            raise _bad(f"inputs[{i}].name", f"unknown input {name!r}; expected {list(INPUTS)} or {REQUEST_TENSOR!r}")
-        if name in inputs:
-            raise _bad(f"inputs[{name}]", "given twice")
+        if not isinstance(spec, dict):
+            raise _bad(f"inputs[{i}]", "must be an object")
         size = (spec.get("parameters") or {}).get("binary_data_size")
         binary = None
         if size is not None:
             if not isinstance(size, int) or size < 0 or at + size > len(rest):
-                raise _bad(f"inputs[{name}].parameters.binary_data_size", "outside the binary part of the body")
+                raise _bad(f"inputs[{spec.get('name')}].parameters.binary_data_size",
+                           "outside the binary part of the body")
             binary, at = rest[at:at + size], at + size
-        inputs[name] = _tensor(spec, binary, f"inputs[{name}]")
+        tensors.append((spec, binary))
     if at != len(rest):
         raise _bad("body", f"{len(rest) - at} binary bytes belong to no input")
-    return InferCall(header, inputs)
+    return InferCall(header, decode_inputs(tensors))
+
+
+def decode_inputs(tensors: list[tuple[dict[str, Any], bytes | None]]) -> dict[str, np.ndarray | list[str]]:
+    """Named inputs from ``(spec, raw bytes or None)`` pairs; ``spec`` has ``name``, ``datatype``,
+    ``shape`` and, without raw bytes, ``data`` (REST JSON and gRPC contents alike)."""
+    inputs: dict[str, np.ndarray | list[str]] = {}
+    for i, (spec, binary) in enumerate(tensors):
+        name = spec.get("name")
+        if name not in INPUTS and name != REQUEST_TENSOR:
+            raise _bad(f"inputs[{i}].name", f"unknown input {name!r}; expected {list(INPUTS)} or {REQUEST_TENSOR!r}")
+        if name in inputs:
+            raise _bad(f"inputs[{name}]", "given twice")
+        inputs[name] = _tensor(spec, binary, f"inputs[{name}]")
+    return inputs
 
 
 def v1_request(call: InferCall) -> PredictRequest:
@@ -241,6 +253,12 @@ OUTPUTS: dict[str, tuple[str, list[int | str]]] = {
     "scale": ("FP32", ["N", "K", "Tf", 2]), "prob": ("FP32", ["N", "K"]), "tail_index": ("FP32", ["N"]),
     "tail_index_std": ("FP32", ["N"]), "tail_metrics": ("FP32", ["N", len(METRIC_NAMES)]),
 }
+
+
+def output_tensors(call: InferCall, resp: PredictResponse) -> list[tuple[str, str, np.ndarray]]:
+    """``(name, datatype, array)`` of the outputs ``call`` asks for (all by default), in order."""
+    values = _outputs(resp)
+    return [(name, *values[name]) for name in call.binary_output]
 
 
 def infer_response(call: InferCall, resp: PredictResponse, version: str) -> tuple[bytes, dict[str, str]]:

@@ -29,7 +29,8 @@ MAX_TRACKED_CLIENTS = 10_000  # token buckets kept (least recently used dropped 
 
 # Routes that answer without a token: liveness/readiness probes of orchestrators and balancers.
 OPEN_HTTP_PATHS = frozenset({"/healthz", "/readyz", "/v2/health/live", "/v2/health/ready"})
-OPEN_GRPC_SERVICES = ("/grpc.health.v1.Health/",)
+OPEN_GRPC_SERVICES = ("/grpc.health.v1.Health/", "/inference.GRPCInferenceService/ServerLive",
+                      "/inference.GRPCInferenceService/ServerReady", "/inference.GRPCInferenceService/ModelReady")
 
 
 class TokenFileError(ValueError):

@@ -7,7 +7,7 @@ groups:
       - alert: SamlLatencyBudgetMisses
         expr: |
           sum by (transport) (rate(saml_latency_budget_miss_total[5m]))
-            / sum by (transport) (rate(saml_request_duration_seconds_count{endpoint=~"/predict|Predict|StreamPredict"}[5m]))
+            / sum by (transport) (rate(saml_request_duration_seconds_count{endpoint=~"/predict|Predict|StreamPredict|/v2/models/saml/infer|ModelInfer"}[5m]))
             > 0.01
         for: 5m
         labels:
@@ -19,7 +19,7 @@ groups:
       - alert: SamlP99LatencyOverBudget
         expr: |
           histogram_quantile(0.99, sum by (le, transport) (
-            rate(saml_request_duration_seconds_bucket{endpoint=~"/predict|Predict|StreamPredict"}[5m])))
+            rate(saml_request_duration_seconds_bucket{endpoint=~"/predict|Predict|StreamPredict|/v2/models/saml/infer|ModelInfer"}[5m])))
             > 0.021
         for: 10m
         labels:
@@ -43,7 +43,7 @@ groups:
       - alert: SamlServerErrors
         expr: |
           sum(rate(saml_errors_total{code=~"5..|INTERNAL|UNAVAILABLE|RESOURCE_EXHAUSTED|DEADLINE_EXCEEDED"}[5m]))
-            / sum(rate(saml_request_duration_seconds_count{endpoint=~"/predict|Predict|StreamPredict"}[5m]))
+            / sum(rate(saml_request_duration_seconds_count{endpoint=~"/predict|Predict|StreamPredict|/v2/models/saml/infer|ModelInfer"}[5m]))
             > 0.01
         for: 5m
         labels:

@@ -50,9 +50,10 @@ def test_descriptor_matches_the_proto(tmp_path: Path):
 
 def test_a_changed_proto_is_stale(tmp_path: Path):
     proto_root = tmp_path / "proto"
-    (proto_root / "saml/v1").mkdir(parents=True)
+    for rel in codegen.PROTO_FILES:
+        (proto_root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (proto_root / rel).write_text((codegen.PROTO_ROOT / rel).read_text())
     src = (codegen.PROTO_ROOT / "saml/v1/forecaster.proto").read_text()
-    (proto_root / "saml/v1/forecaster.proto").write_text(src)
     out = tmp_path / "gen"
     assert codegen.stale_reason(out, proto_root).endswith("is missing")
     codegen.generate(out, proto_root)
@@ -60,3 +61,4 @@ def test_a_changed_proto_is_stale(tmp_path: Path):
     (proto_root / "saml/v1/forecaster.proto").write_text(src + "\n// changed\n")
     assert "does not match the sha256" in codegen.stale_reason(out, proto_root)
     assert "from service._proto import forecaster_pb2" in (out / "forecaster_pb2_grpc.py").read_text()
+    assert "from service._proto import grpc_predict_v2_pb2" in (out / "grpc_predict_v2_pb2_grpc.py").read_text()
