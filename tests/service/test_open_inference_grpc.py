@@ -81,3 +81,59 @@ def test_bad_tensors_are_invalid_argument_naming_the_tensor(stub):
     with pytest.raises(grpc.RpcError) as err:
         stub.ModelInfer(wrong_model, timeout=30)
     assert err.value.code() == grpc.StatusCode.NOT_FOUND
+
+
+# ---- the real tritonclient.grpc, in an environment of its own (it pins protobuf<7) -------------
+TRITON_GRPC_SCRIPT = r"""
+import json, sys
+import numpy as np
+import tritonclient.grpc as g
+target, tensors = sys.argv[1], json.loads(sys.stdin.read())
+client = g.InferenceServerClient(target)
+assert client.is_server_live() and client.is_model_ready("saml")
+inputs = []
+for name, (dtype, shape, data) in tensors.items():
+    arr = np.array([d.encode() for d in data], dtype=object) if dtype == "BYTES" else np.array(data)
+    arr = arr.reshape(shape).astype({"FP64": np.float64, "BOOL": bool, "INT32": np.int32, "BYTES": object}[dtype])
+    inp = g.InferInput(name, shape, dtype)
+    inp.set_data_from_numpy(arr)
+    inputs.append(inp)
+result = client.infer("saml", inputs, parameters={"mc": True})
+print(json.dumps({n: result.as_numpy(n).tolist() for n in ("target_index", "prob", "tail_index")}))
+"""
+
+
+@pytest.fixture(scope="session")
+def triton_grpc_python(tmp_path_factory) -> str:
+    import subprocess
+    import sys
+    import venv
+
+    env_dir = tmp_path_factory.mktemp("tritonclient-grpc")
+    venv.create(env_dir, with_pip=True)
+    python = str(env_dir / "bin" / "python")
+    pip = subprocess.run([python, "-m", "pip", "install", "-q", "tritonclient[grpc]>=2.50,<3"],
+                         capture_output=True, text=True, timeout=600)
+    if pip.returncode != 0:
+        pytest.skip(f"cannot install tritonclient[grpc] in its own environment: {pip.stderr[-300:]}")
+    assert sys.executable != python
+    return python
+
+
+def test_the_real_tritonclient_grpc_gets_the_v1_answer(service, triton_grpc_python):
+    import json
+    import subprocess
+
+    scene = plain_scene()
+    v1 = service.http.post("/predict", json=scene).json()["predictions"]
+    tensors = {name: (DATATYPES[name], list(arr.shape),
+                      [x.decode() for x in arr] if DATATYPES[name] == "BYTES" else arr.ravel().tolist())
+               for name, arr in scene_tensors(scene).items()}
+    run = subprocess.run([triton_grpc_python, "-c", TRITON_GRPC_SCRIPT, service.grpc_target],
+                         input=json.dumps(tensors), capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    out = json.loads(run.stdout)
+    assert out["target_index"] == [0, 2]
+    for n, p in enumerate(v1):
+        np.testing.assert_allclose(out["prob"][n], [m["probability"] for m in p["modes"]], rtol=1e-6)
+        assert out["tail_index"][n] == pytest.approx(p["tail_index"], rel=1e-6)
