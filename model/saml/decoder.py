@@ -31,6 +31,8 @@ Training speed (``factor_gru_input``, eager training only): the GRU's input proj
 ``[e_t ; F_v]`` is ``W_e e_t + W_f F_v``, so it is computed from ``Tf`` step embeddings and ``B*K``
 features instead of ``B*K*Tf`` concatenated rows, and the recurrence runs as a loop over the
 same weights (``factored_gru``). The same function, less work; traces and eval use ``nn.GRU``.
+With ``best_mode_scales`` (eager training only) the scales are ``ModeScales``, computed for the
+mode the loss reads.
 """
 
 from __future__ import annotations
@@ -79,6 +81,30 @@ def constant_velocity_prior(v0: Tensor, future_steps: int, dt: float) -> Tensor:
     return (v0[:, None, None, :] * steps[None, None, :, None])
 
 
+class ModeScales:
+    """Laplace scales computed on demand for one mode per sample (eager training, the
+    ``best_mode_scales`` lever): the loss reads the best mode's scales only, and no other loss
+    term reads a scale, so the scale head runs over ``B Tf`` rows instead of ``B K Tf`` with the
+    same loss and gradients. ``features [B, K, Tf, D]`` are the decoder GRU's outputs."""
+
+    def __init__(self, features: Tensor, head: nn.Module) -> None:
+        self.features, self.head = features, head
+
+    @property
+    def shape(self) -> torch.Size:
+        b, k, tf, _ = self.features.shape
+        return torch.Size((b, k, tf, 2))
+
+    def select(self, rows: Tensor, modes: Tensor) -> Tensor:
+        """Scales ``[B, Tf, 2]`` of mode ``modes[i]`` of sample ``rows[i]``."""
+        return F.softplus(self.head(self.features[rows, modes])) + MIN_SCALE
+
+
+def select_modes(scale: "Tensor | ModeScales", rows: Tensor, modes: Tensor) -> Tensor:
+    """``scale[rows, modes]`` of a scale tensor ``[B, K, Tf, 2]`` or of ``ModeScales``."""
+    return scale.select(rows, modes) if isinstance(scale, ModeScales) else scale[rows, modes]
+
+
 class MultimodalDecoder(nn.Module):
     """``F_v [B, K, D]``, ``v0 [B, 2]`` and ``a0 [B, 2]`` -> loc ``[B, K, Tf, 2]``, scale ``[B, K, Tf, 2]``
     (> 0), logits ``[B, K]``, prob ``[B, K]`` (softmax over modes)."""
@@ -104,6 +130,7 @@ class MultimodalDecoder(nn.Module):
         if self.kinematic_prior == "acceleration":
             self.acceleration_gain = nn.Parameter(damped_acceleration_gain(self.future_steps, self.dt))
         self.factor_gru_input = True  # eager training only: see the module docstring
+        self.best_mode_scales = False  # eager training only, set by the trainer: see ModeScales
 
     def factored_gru(self, flat: Tensor, h0: Tensor) -> Tensor:
         """``nn.GRU`` over ``[step_embedding[t] ; flat]`` from ``h0``, with the input projection
@@ -123,14 +150,17 @@ class MultimodalDecoder(nn.Module):
             outputs.append(h)
         return torch.stack(outputs, dim=1)
 
-    def offsets_and_scales(self, f_v: Tensor) -> tuple[Tensor, Tensor]:
+    def _eager_training(self) -> bool:
+        return self.training and not torch.jit.is_tracing() and not torch.jit.is_scripting()
+
+    def offsets_and_scales(self, f_v: Tensor) -> tuple[Tensor, "Tensor | ModeScales"]:
         """``F_v [B, K, D]`` -> (offsets ``[B, K, Tf, 2]`` metres from the CV prior, Laplace
-        scales ``[B, K, Tf, 2]`` metres)."""
+        scales ``[B, K, Tf, 2]`` metres, or ``ModeScales`` with ``best_mode_scales`` in eager
+        training)."""
         k, tf = self.num_modes, self.future_steps  # ints: constant reshapes in the exported graph
         flat = f_v.flatten(0, 1)  # [B*K, D]
         h0 = self.init_state(flat)  # [B*K, D]
-        if (self.factor_gru_input and self.training and not torch.jit.is_tracing()
-                and not torch.jit.is_scripting()):
+        if self.factor_gru_input and self._eager_training():
             out = self.factored_gru(flat, h0)  # [B*K, Tf, D]
         else:
             x = torch.cat([self.step_embedding[None].expand(flat.shape[0], tf, self.d_model),
@@ -138,6 +168,8 @@ class MultimodalDecoder(nn.Module):
             out, _ = self.gru(x, h0[None])  # [B*K, Tf, D]
         velocity_residual = self.offset_head(out).reshape(-1, k, tf, 2)  # [B, K, Tf, 2] m/s
         offsets = torch.cumsum(velocity_residual, dim=2) * self.dt
+        if self.best_mode_scales and self._eager_training():
+            return offsets, ModeScales(out.reshape(-1, k, tf, self.d_model), self.scale_head)
         scales = F.softplus(self.scale_head(out)).reshape(-1, k, tf, 2) + MIN_SCALE
         return offsets, scales
 

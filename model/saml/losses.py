@@ -29,6 +29,7 @@ from torch import Tensor
 
 from model.config import SAMLConfig
 from model.saml.meta_memory import cosine_similarity
+from model.saml.decoder import select_modes
 
 if TYPE_CHECKING:
     from model.saml.saml import SAMLOutput
@@ -191,7 +192,7 @@ def saml_loss(out: "SAMLOutput", fut: Tensor, fut_mask: Tensor, cfg: SAMLConfig,
     best_mode = mode_ade.argmin(dim=-1)  # [B]
     rows = torch.arange(best_mode.shape[0], device=best_mode.device)
     best_loc = out.loc[rows, best_mode]  # [B, Tf, 2]
-    best_scale = out.scale[rows, best_mode]
+    best_scale = select_modes(out.scale, rows, best_mode)
     if cfg.reg_loss == "laplace_nll":
         reg = laplace_nll(best_loc, best_scale, fut, mask).mean()
     elif cfg.reg_loss == "mse_laplace":

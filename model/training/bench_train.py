@@ -35,7 +35,7 @@ from model.training.trainer import STAGES, TrainConfig, build_training
 
 
 LEVERS = ("precompute_tail_metrics", "trim_padding", "share_lanes", "skip_padded_rows",
-          "factor_gru_input")
+          "factor_gru_input", "best_mode_scales")
 
 
 def run_bench_train(data: list[str], profile: str, batch_size: int | None = None, steps: int = 10,

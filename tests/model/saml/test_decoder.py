@@ -4,10 +4,12 @@ import torch
 from model.config import SAMLConfig
 from model.saml.decoder import (
     MIN_SCALE,
+    ModeScales,
     MultimodalDecoder,
     constant_velocity_prior,
     damped_acceleration_gain,
     recent_acceleration,
+    select_modes,
 )
 
 
@@ -132,3 +134,28 @@ def test_the_acceleration_gains_are_learned():
     loc, _, _, _ = dec(torch.randn(2, 6, 64), torch.randn(2, 2), torch.randn(2, 2))
     loc.square().mean().backward()
     assert dec.acceleration_gain.grad is not None and dec.acceleration_gain.grad.abs().sum() > 0
+
+
+def test_best_mode_scales_give_the_same_loss_and_gradients():
+    """The training lever computes the Laplace scales of the mode the loss reads only; the loss
+    and every gradient are those of the full ``[B, K, Tf, 2]`` scales indexed the same way."""
+    dec = _decoder(8).double().train()
+    f_v = torch.randn(4, 6, 64, dtype=torch.float64, requires_grad=True)
+    rows, modes = torch.arange(4), torch.tensor([0, 5, 2, 2])
+    results = []
+    for lazy in (True, False):
+        dec.best_mode_scales = lazy
+        offsets, scales = dec.offsets_and_scales(f_v)
+        assert isinstance(scales, ModeScales) == lazy and tuple(scales.shape) == (4, 6, 25, 2)
+        best = select_modes(scales, rows, modes)
+        loss = (torch.log(best) + offsets[rows, modes].abs() / best).sum()
+        results.append((best, torch.autograd.grad(loss, [f_v, *dec.parameters()], allow_unused=True)))
+    (s1, g1), (s2, g2) = results
+    torch.testing.assert_close(s1, s2, rtol=0, atol=1e-12)
+    for a, b in zip(g1, g2):
+        assert (a is None) == (b is None)
+        if a is not None:
+            torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-10)
+    dec.eval()
+    dec.best_mode_scales = True
+    assert isinstance(dec.offsets_and_scales(f_v)[1], torch.Tensor)  # eval and exports: full scales
