@@ -28,13 +28,14 @@ from __future__ import annotations
 
 import asyncio
 import contextvars
+import json
 import logging
 import secrets
 import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Callable, Iterable, TypeVar
+from typing import Any, Callable, Iterable, TypeVar
 
 import numpy as np
 from pydantic import ValidationError
@@ -44,7 +45,9 @@ from model.inference.predictor import OrtOptions, Predictor, TargetPrediction, T
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
 from service.lanes import check_lane_budget, crop_lanes, crop_radius
 from service.observability import ServiceMetrics
-from service.security import AccessPolicy
+from model.saml.tail_metrics import METRIC_NAMES
+from service.security import CURRENT_CLIENT, AccessPolicy
+from service.tail_events import TailEvent, TailEventBuffer, top_metrics
 from service.schemas import (FieldError, InvalidRequest, LaneIn, ModelCardOut, ModelInfoOut, ModeOut,
                              PredictionOut, PredictRequest, PredictResponse, errors_from_validation)
 from service.settings import ServiceSettings
@@ -455,6 +458,7 @@ class DataPlane:
         self.metrics = metrics
         self.limits = Limits.from_settings(settings)
         self.access = AccessPolicy.from_settings(settings)
+        self.tail_events = TailEventBuffer(settings.tail_events_capacity, min_category=0)
         self.predictor: Predictor | None = None
         self.load_error: str | None = None
         self.warmed = False
@@ -497,8 +501,9 @@ class DataPlane:
         self.predictor = predictor
         self.load_error = None
         info = self.model_info()
-        self.metrics.set_model(info.name, info.version, info.profile, info.backend,
-                               int(predictor.info.get("num_categories", 0)))
+        categories = int(predictor.info.get("num_categories", 0))
+        self.metrics.set_model(info.name, info.version, info.profile, info.backend, categories)
+        self.tail_events.min_category = max(0, categories - self.settings.tail_events_top_categories)
 
     def warmup(self) -> None:
         """Run the predictor on a synthetic scene (blocking); the service is ready after it.
@@ -598,10 +603,40 @@ class DataPlane:
     async def predict(self, parse: Callable[[], PredictRequest], timeout_s: float | None = None) -> PredictResponse:
         """Parse (in the pool), validate, forecast and build the v1 response."""
         self.require_predictor()
-        return await self.submit(self.predict_sync, parse, timeout_s=timeout_s)
+        clock = time.perf_counter()
+        resp, kept = await self.submit(self._predict_keeping_request, parse, timeout_s=timeout_s)
+        if kept is not None:
+            self._record_tail_events(resp, kept, (time.perf_counter() - clock) * 1e3)
+        return resp
+
+    def _predict_keeping_request(self, parse: Callable[[], PredictRequest]) -> tuple[PredictResponse, Any]:
+        """``predict_sync`` plus, when a target is a tail event, its request as JSON (``False``
+        when too large to keep; None when no target is a tail event)."""
+        req, resp = self._forecast(parse)
+        if not any(self.tail_events.wants(p.tail_category) for p in resp.predictions):
+            return resp, None
+        text = req.model_dump_json(exclude_none=True)
+        if len(text) > self.settings.tail_events_max_request_bytes:
+            return resp, False
+        return resp, json.loads(text)
+
+    def _record_tail_events(self, resp: PredictResponse, request: Any, latency_ms: float) -> None:
+        norm = self.require_predictor().info.get("metric_normalization")
+        for p in resp.predictions:
+            if not self.tail_events.wants(p.tail_category):
+                continue
+            top = (top_metrics(p.metrics, norm["mean"], norm["std"], METRIC_NAMES) if norm else [])
+            self.tail_events.add(TailEvent(
+                time=TailEventBuffer.now(), scene_id=resp.scene_id, agent_id=p.agent_id,
+                tail_index=p.tail_index, tail_index_std=p.tail_index_std, tail_category=p.tail_category,
+                top_metrics=top, latency_ms=round(latency_ms, 3), client=CURRENT_CLIENT.get(),
+                request=request or None))
 
     def predict_sync(self, parse: Callable[[], PredictRequest]) -> PredictResponse:
         """``predict`` without the pool. Raises only ``InvalidRequest`` and ``ServiceError``."""
+        return self._forecast(parse)[1]
+
+    def _forecast(self, parse: Callable[[], PredictRequest]) -> tuple[PredictRequest, PredictResponse]:
         predictor = self.require_predictor()
         try:
             req = parse()
@@ -616,7 +651,7 @@ class DataPlane:
             raise internal_error(f"could not build the scene of request {req.scene_id!r}") from None
         check_deadline("before the forecast")
         preds = self.run(prepared.scene, prepared.targets, prepared.num_modes, prepared.mc)
-        return PredictResponse(model=self.model_info(), scene_id=req.scene_id, predictions=preds)
+        return req, PredictResponse(model=self.model_info(), scene_id=req.scene_id, predictions=preds)
 
     def run(self, scene: Scene, targets: list[str], num_modes: int | None, mc: bool) -> list[PredictionOut]:
         """The predictor on a validated scene (blocking), with metrics; never raises anything but

@@ -35,13 +35,14 @@ from service.dataplane import (DataPlane, DeadlineExceeded, ModelUnavailable, Ov
                                new_error_id)
 from service.observability import CONTENT_TYPE_LATEST, Stopwatch
 from service.open_inference import add_open_inference_routes
+from service.security import CURRENT_CLIENT
 from service.schemas import (HIGHWAY_REQUEST_EXAMPLE, RESPONSE_EXAMPLE, SPEC_REQUEST_EXAMPLE, ErrorOut,
                              FieldError, InvalidRequest, JsonShapeCounter, ModelCardOut, PayloadTooLarge,
                              PredictRequest, PredictResponse, UnsupportedMediaType)
 
 log = logging.getLogger("saml.service.rest")
 
-ROUTES = ("/predict", "/healthz", "/readyz", "/metrics", "/v1/model", "/docs", "/openapi.json",
+ROUTES = ("/predict", "/healthz", "/readyz", "/metrics", "/v1/model", "/v1/tail-events", "/docs", "/openapi.json",
           "/v2/health/live", "/v2/health/ready", "/v2/models/saml", "/v2/models/saml/ready",
           "/v2/models/saml/infer")
 PROBES = ("/healthz", "/readyz", "/v2/health/ready", "/v2/models/saml/ready")  # a 503 from a probe is an answer
@@ -355,6 +356,23 @@ def create_app(dataplane: DataPlane) -> FastAPI:
     @app.get("/metrics", summary="Prometheus metrics (text format)")
     async def metrics() -> Response:
         return Response(dataplane.metrics.exposition(), media_type=CONTENT_TYPE_LATEST)
+
+    @app.get("/v1/tail-events", summary="The last forecasts in the model's top Tail-Index categories",
+             description="Newest first: time, scene and agent, Tail Index, category, the three metrics "
+                         "furthest above their training mean, latency. With tokens, only the caller's own.")
+    async def tail_events() -> dict[str, Any]:
+        buf = dataplane.tail_events
+        return {"capacity": buf.capacity, "min_category": buf.min_category,
+                "events": buf.listing(CURRENT_CLIENT.get(), dataplane.access.tokens is not None)}
+
+    @app.get("/v1/tail-events/{event_id}", summary="One tail event with its request (when kept)",
+             responses={404: {"model": ErrorOut}})
+    async def tail_event(event_id: int) -> JSONResponse:
+        event = dataplane.tail_events.get(event_id, CURRENT_CLIENT.get(), dataplane.access.tokens is not None)
+        if event is None:
+            return error_response(404, "not_found", f"no tail event {event_id} (kept: the last "
+                                                    f"{dataplane.tail_events.capacity})")
+        return JSONResponse(event)
 
     @app.get("/v1/model", response_model=ModelCardOut, summary="The served model and its card",
              responses={503: {"model": ErrorOut}})

@@ -15,6 +15,7 @@ second and ``rate_burst`` calls of credit.
 
 from __future__ import annotations
 
+import contextvars
 import hashlib
 import hmac
 import os
@@ -31,6 +32,11 @@ MAX_TRACKED_CLIENTS = 10_000  # token buckets kept (least recently used dropped 
 OPEN_HTTP_PATHS = frozenset({"/healthz", "/readyz", "/v2/health/live", "/v2/health/ready"})
 OPEN_GRPC_SERVICES = ("/grpc.health.v1.Health/", "/inference.GRPCInferenceService/ServerLive",
                       "/inference.GRPCInferenceService/ServerReady", "/inference.GRPCInferenceService/ModelReady")
+
+
+# The authenticated client of the call being served (the token's name; None without tokens):
+# set by AccessPolicy.check in the call's own task, read by the data plane (tail events).
+CURRENT_CLIENT: contextvars.ContextVar[str | None] = contextvars.ContextVar("saml_client", default=None)
 
 
 class TokenFileError(ValueError):
@@ -182,6 +188,7 @@ class AccessPolicy:
                 return Refusal("unauthenticated", "a valid bearer token is required "
                                                   "(header authorization: Bearer <token>)")
             client = named
+            CURRENT_CLIENT.set(named)
         if self.limiter is not None:
             wait = self.limiter.acquire(client)
             if wait > 0:

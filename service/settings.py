@@ -128,6 +128,14 @@ class ServiceSettings(BaseSettings):
                                 "answered RESOURCE_EXHAUSTED unprocessed (None: all are answered in order, "
                                 "e.g. for log replays; live 10 Hz feeds: 2)")
 
+    # --- tail-event explorer -----------------------------------------------------------------
+    tail_events_capacity: int = Field(200, ge=0, description="forecasts in the top Tail-Index categories kept for "
+                                                             "GET /v1/tail-events (0: off)")
+    tail_events_top_categories: int = Field(2, ge=1, description="how many of the model's highest categories count "
+                                                                 "as tail events")
+    tail_events_max_request_bytes: int = Field(256 * 1024, ge=0, description="a tail event keeps its request (to "
+                                                                            "show it again) up to this JSON size")
+
     # --- observability -----------------------------------------------------------------------
     latency_budget_s: float = Field(0.021, gt=0, description="per-request budget (the paper's 21 ms)")
     tail_thresholds: dict[str, float] = Field(

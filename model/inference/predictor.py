@@ -365,6 +365,8 @@ class Predictor:
         info = {"name": "saml", "version": ck.raw.get("code_version", "unknown"), "profile": cfg.profile,
                 "backend": "torch", "sha256": ck.sha256, "ablation": cfg.ablation,
                 "num_modes": cfg.num_modes, "num_categories": cfg.num_categories, "source": str(path),
+                "metric_normalization": {"mean": ck.model.normalizer.mean.tolist(),
+                                         "std": ck.model.normalizer.std.tolist()},
                 "card": ck.raw.get("card") or {"data": ck.raw.get("data"),
                                                "metrics": ck.raw.get("metrics", {}).get("val")}}
         noise = mc_noise_matrix(mc_samples or cfg.btp_mc_samples, ck.model.num_noise, MC_SEED)
@@ -391,7 +393,7 @@ class Predictor:
                 "backend": backend, "sha256": m["source_checkpoint"]["weights_sha256"],
                 "ablation": m["config"]["ablation"], "num_modes": m["num_modes"],
                 "num_categories": m["config"]["num_categories"], "source": str(path),
-                "card": m.get("card", {})}
+                "metric_normalization": m["normalization"], "card": m.get("card", {})}
         return cls(impl, get_profile(m["profile"]["name"]), m["num_modes"], info,
                    LaneCache() if lane_cache else None)
 
