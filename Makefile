@@ -36,6 +36,7 @@ serve: setup
 	@echo "Starting the service (REST :$(HTTP_PORT), gRPC :$(GRPC_PORT)). In another terminal:"
 	@echo "  curl -s -X POST http://127.0.0.1:$(HTTP_PORT)/predict -H 'content-type: application/json' -d @examples/predict_highway.json"
 	@echo "  curl -s http://127.0.0.1:$(HTTP_PORT)/v1/model ; curl -s http://127.0.0.1:$(HTTP_PORT)/metrics | grep saml_"
+	@echo "  browser: http://127.0.0.1:$(HTTP_PORT)/viz (forecast view) and http://127.0.0.1:$(HTTP_PORT)/viz/tail (tail events)"
 	@echo "Stop with Ctrl-C (graceful drain)."
 	$(BIN)/saml serve --model data/export/highway.onnx --http-port $(HTTP_PORT) --grpc-port $(GRPC_PORT)
 

@@ -80,14 +80,22 @@ SECURITY_FLAGS: tuple[tuple[str, type, str], ...] = (
     ("--metrics-open", bool, "metrics_open"),
     ("--docs", bool, "docs"),
 )
-SERVE_FLAGS.update({flag[2:].replace("-", "_"): field for flag, _, field in LIMIT_FLAGS + SECURITY_FLAGS})
+# The browser views and the tail-event explorer (issue 16).
+VIEW_FLAGS: tuple[tuple[str, type, str], ...] = (
+    ("--viz", bool, "viz"),
+    ("--grafana-url", str, "grafana_url"),
+    ("--tail-events-capacity", int, "tail_events_capacity"),
+    ("--tail-events-top-categories", int, "tail_events_top_categories"),
+)
+FIELD_FLAGS = LIMIT_FLAGS + SECURITY_FLAGS + VIEW_FLAGS
+SERVE_FLAGS.update({flag[2:].replace("-", "_"): field for flag, _, field in FIELD_FLAGS})
 
 
 def add_limit_flags(sv: argparse.ArgumentParser) -> None:
-    """``LIMIT_FLAGS``, each with its setting's description and default as help."""
+    """``FIELD_FLAGS``, each with its setting's description and default as help."""
     from service.settings import ServiceSettings
 
-    for flag, kind, field in LIMIT_FLAGS + SECURITY_FLAGS:
+    for flag, kind, field in FIELD_FLAGS:
         info = ServiceSettings.model_fields[field]
         help_text = f"{info.description} (default {info.default}; SAML_{field.upper()})"
         if kind is bool:

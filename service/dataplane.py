@@ -563,7 +563,12 @@ class DataPlane:
         assert p is not None
         return ModelCardOut(**info.model_dump(), sha256=p.info.get("sha256"), num_modes=p.num_modes,
                             dt=p.profile.dt, history_seconds=p.profile.history_seconds,
-                            future_seconds=p.profile.future_seconds, card=dict(p.info.get("card") or {}))
+                            future_seconds=p.profile.future_seconds, card=dict(p.info.get("card") or {}),
+                            metric_normalization=self._metric_normalization())
+
+    def _metric_normalization(self) -> dict[str, list[Any]] | None:
+        norm = self.require_predictor().info.get("metric_normalization")
+        return {"names": list(METRIC_NAMES), **norm} if norm else None
 
     # ---- execution --------------------------------------------------------------------------
     def _admit(self) -> None:

@@ -36,6 +36,7 @@ from service.dataplane import (DataPlane, DeadlineExceeded, ModelUnavailable, Ov
 from service.observability import CONTENT_TYPE_LATEST, Stopwatch
 from service.open_inference import add_open_inference_routes
 from service.security import CURRENT_CLIENT
+from service.viz import add_viz_routes
 from service.schemas import (HIGHWAY_REQUEST_EXAMPLE, RESPONSE_EXAMPLE, SPEC_REQUEST_EXAMPLE, ErrorOut,
                              FieldError, InvalidRequest, JsonShapeCounter, ModelCardOut, PayloadTooLarge,
                              PredictRequest, PredictResponse, UnsupportedMediaType)
@@ -341,6 +342,8 @@ def create_app(dataplane: DataPlane) -> FastAPI:
             reader.release()
 
     add_open_inference_routes(app, dataplane, read_tensor_body)
+    if settings.viz:
+        add_viz_routes(app, settings.grafana_url)
 
     @app.get("/healthz", summary="Liveness: the process serves HTTP")
     async def healthz() -> dict[str, str]:

@@ -320,6 +320,9 @@ class ModelCardOut(BaseModel):
     history_seconds: float = Field(description="history a target needs (current frame included)")
     future_seconds: float
     card: dict[str, Any] = Field(default_factory=dict, description="training data and validation metrics")
+    metric_normalization: dict[str, list[Any]] | None = Field(
+        None, description="{names, mean, std} of log1p of the 14 metrics on the training split (the Tail "
+                          "Perceiver's input normalisation; /viz draws each metric against it)")
 
 
 class ErrorOut(BaseModel):

@@ -173,8 +173,11 @@ class AccessPolicy:
         return cls(TokenStore.from_settings(settings.auth_token_file), limiter, settings.metrics_open)
 
     def is_open_http(self, path: str) -> bool:
-        """Paths answered without a token and without counting against a rate limit."""
-        return path in OPEN_HTTP_PATHS or (self.metrics_open and path == "/metrics")
+        """Paths answered without a token and without counting against a rate limit: the probes,
+        the browser views' static pages (their data calls carry the token), ``/metrics`` unless
+        closed."""
+        return (path in OPEN_HTTP_PATHS or path == "/viz" or path.startswith("/viz/")
+                or (self.metrics_open and path == "/metrics"))
 
     @property
     def active(self) -> bool:

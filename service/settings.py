@@ -128,6 +128,10 @@ class ServiceSettings(BaseSettings):
                                 "answered RESOURCE_EXHAUSTED unprocessed (None: all are answered in order, "
                                 "e.g. for log replays; live 10 Hz feeds: 2)")
 
+    # --- browser views -----------------------------------------------------------------------
+    viz: bool = Field(True, description="serve the forecast view /viz and the tail-event table /viz/tail")
+    grafana_url: str | None = Field(None, description="link from /viz/tail to the Grafana tail-event panel")
+
     # --- tail-event explorer -----------------------------------------------------------------
     tail_events_capacity: int = Field(200, ge=0, description="forecasts in the top Tail-Index categories kept for "
                                                              "GET /v1/tail-events (0: off)")
