@@ -180,7 +180,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
     from model.training.evaluate import plot_forecasts
 
     idx = [int(i) for i in args.indices.split(",")] if args.indices else None
-    for p in plot_forecasts(args.checkpoint, args.data, args.out, args.split, idx, args.worst, args.max_samples):
+    if args.out is None and args.html is None:
+        print("saml plot: error: give --out FOLDER (PNGs) and/or --html FILE", file=sys.stderr)
+        return 2
+    for p in plot_forecasts(args.checkpoint, args.data, args.out, args.split, idx, args.worst, args.max_samples,
+                            html=args.html):
         print(f"wrote {p}")
     return 0
 
@@ -270,10 +274,12 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--json", help="write the metrics here")
     ev.set_defaults(func=cmd_evaluate)
 
-    pl = sub.add_parser("plot", help="PNG forecasts (red most likely, pink others) incl. worst cases")
+    pl = sub.add_parser("plot", help="PNG forecasts (red most likely, pink others) incl. worst cases, "
+                                     "or one self-contained HTML page of them (--html)")
     pl.add_argument("--checkpoint", required=True)
     pl.add_argument("--data", required=True)
-    pl.add_argument("--out", required=True)
+    pl.add_argument("--out", help="folder of PNGs")
+    pl.add_argument("--html", help="one self-contained HTML file with every chosen window (the /viz view)")
     pl.add_argument("--split", default="test", choices=["train", "val", "test"])
     pl.add_argument("--indices", help="comma-separated sample indices (default 0)")
     pl.add_argument("--worst", type=int, default=5, help="also plot this many worst cases")

@@ -98,21 +98,37 @@ def format_metrics(m: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def plot_forecasts(checkpoint: str, data: str, out: str | Path, split: str | None = "test",
-                   indices: list[int] | None = None, worst: int = 5, max_samples: int | None = None) -> list[Path]:
-    """PNG per chosen sample and per worst-case sample (ranked by the model's own minFDE_5)."""
-    from model.plotting import plot_sample
-
+def plot_forecasts(checkpoint: str, data: str, out: str | Path | None, split: str | None = "test",
+                   indices: list[int] | None = None, worst: int = 5, max_samples: int | None = None,
+                   html: str | Path | None = None) -> list[Path]:
+    """PNG per chosen sample and per worst-case sample (ranked by the model's own minFDE_5) into
+    the folder ``out``, and/or all of them in one self-contained page ``html``."""
     metrics, preds, ds = evaluate(data, split, checkpoint=checkpoint, max_samples=max_samples)
-    out = Path(out)
     chosen = [("sample", i) for i in (indices or [0])]
     chosen += [("worst", int(i)) for i in np.argsort(-preds["minFDE_5"], kind="stable")[:worst]]
-    paths = []
-    for kind, i in chosen:
+    for _, i in chosen:
         if not 0 <= i < len(ds):
             raise ValueError(f"sample index {i} out of range ({len(ds)} windows)")
-        title = (f"{kind} #{i}: minADE5={preds['minADE_5'][i]:.2f} m  minFDE5={preds['minFDE_5'][i]:.2f} m  "
-                 f"TI={preds['ti'][i]:.2f}")
-        paths.append(plot_sample(ds[i], out / f"{kind}_{i:05d}.png", title=title,
-                                 modes=preds["loc"][i], probs=preds["prob"][i]))
+
+    def title(kind: str, i: int) -> str:
+        return (f"{kind} #{i}: minADE5={preds['minADE_5'][i]:.2f} m  minFDE5={preds['minFDE_5'][i]:.2f} m  "
+                f"TI={preds['ti'][i]:.2f}")
+
+    paths = []
+    if out is not None:
+        from model.plotting import plot_sample
+
+        for kind, i in chosen:
+            paths.append(plot_sample(ds[i], Path(out) / f"{kind}_{i:05d}.png", title=title(kind, i),
+                                     modes=preds["loc"][i], probs=preds["prob"][i]))
+    if html is not None:
+        from model.forecast_html import window_view, write_forecast_html
+
+        loaded = load_checkpoint(checkpoint)
+        dt = get_profile(loaded.cfg.profile).dt
+        views = [window_view(title(kind, i), ds[i], preds["loc"][i], preds["prob"][i], preds["ti"][i],
+                             preds["category"][i], preds["metrics"][i], dt) for kind, i in chosen]
+        norm = loaded.model.normalizer
+        card = {"metric_normalization": {"mean": norm.mean.tolist(), "std": norm.std.tolist()}}
+        paths.append(write_forecast_html(views, html, card, title=f"SAML forecasts: {data} ({split})"))
     return paths

@@ -124,3 +124,22 @@ def test_viz_tail_lists_the_tail_events_and_opens_one(viz_service, browser):
     WebDriverWait(browser, 60).until(lambda d: "/viz?event=" in d.current_url
                                      and d.execute_script("return window.__viz.ready"))
     assert len(browser.find_elements(By.CSS_SELECTOR, "path.mode")) > 0
+
+
+def test_plot_html_is_one_self_contained_page_of_the_chosen_windows(tiny_checkpoint, tmp_path, browser):
+    from model.training.evaluate import plot_forecasts
+    from tests.synthetic import write_synthetic_shards
+
+    shards = write_synthetic_shards(tmp_path / "sim", n=40)
+    (page,) = plot_forecasts(str(tiny_checkpoint), f"sim:{shards}", None, split=None, indices=[0, 1], worst=2,
+                             html=tmp_path / "report.html")
+    text = page.read_text()
+    assert "<script src=" not in text and "<link rel=\"stylesheet\"" not in text
+    browser.get_log("performance")
+    browser.get(page.as_uri())
+    WebDriverWait(browser, 30).until(lambda d: d.execute_script("return window.__viz.ready"))
+    assert len(browser.find_elements(By.CSS_SELECTOR, "#example option")) == 1 + 4  # 2 chosen + 2 worst
+    k = len(browser.find_elements(By.CSS_SELECTOR, "path.mode"))
+    assert k == 6 and len(browser.find_elements(By.CSS_SELECTOR, "polyline.truth")) == 1
+    urls = [u for u in _requested_urls(browser) if not u.startswith("data:")]
+    assert urls == [page.as_uri()]  # the file itself, nothing else

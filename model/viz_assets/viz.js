@@ -197,8 +197,30 @@ function enablePanZoom(svg) {
   });
 }
 
+function initEmbedded(embedded) {
+  // saml plot --html: the windows and their forecasts are in the file; nothing is fetched
+  state.card = embedded.card;
+  for (const id of ["file", "request", "token", "forecast"]) {
+    const node = $(id); (node.closest("label") || node).style.display = "none";
+  }
+  document.querySelector("label[for=request]").style.display = "none";
+  embedded.windows.forEach((w, i) => {
+    const o = document.createElement("option"); o.value = i; o.textContent = w.name; $("example").appendChild(o);
+  });
+  const show = (i) => {
+    const w = embedded.windows[i];
+    $("status").textContent = w.name;
+    draw(w.request, w.futures, w.response);
+    panel(w.response);
+  };
+  $("example").addEventListener("change", (e) => { if (e.target.value !== "") show(Number(e.target.value)); });
+  $("example").value = "0";
+  show(0);
+}
+
 async function init() {
   enablePanZoom($("scene"));
+  if (window.__SAML_EMBEDDED) { initEmbedded(window.__SAML_EMBEDDED); return; }
   $("forecast").addEventListener("click", forecast);
   $("file").addEventListener("change", async (e) => { $("request").value = await e.target.files[0].text(); });
   try { state.card = await getJSON("/v1/model"); } catch (e) { /* a token may be needed first */ }
