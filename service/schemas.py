@@ -143,6 +143,8 @@ class AgentIn(BaseModel):
     heading: list[FiniteFloat] | None = Field(None, description="radians CCW from +x")
     length: FiniteFloat | None = Field(None, gt=0, le=100, description="metres; default by type")
     width: FiniteFloat | None = Field(None, gt=0, le=100)
+    future: dict[str, list[FiniteFloat]] | None = Field(
+        None, description="ground truth {t, x, y} for viewers (the /viz page draws it); ignored by the forecast")
 
     @field_validator("t")
     @classmethod
