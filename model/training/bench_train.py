@@ -16,6 +16,13 @@ Printed and written as JSON::
 ``saml train``); the stage figures are rank 0's medians over the timed steps. ``--without LEVER`` turns one
 of the training-speed levers off (``LEVERS``; each changes the work, not the numbers), so
 each one's share can be measured with the same command.
+
+``--ab LEVER`` measures one lever of the model's modules (``AB_LEVERS``) in a single process
+instead: the lever is switched on and off at every step over the same few batches, so both
+medians see the same data and the same moment of a machine whose speed drifts between runs
+(on the 2-core VM, runs of one command spread by 20-40 %)::
+
+    {"lever", "step_ms_on", "step_ms_off", "speedup", "pairs", "batch_size", "threads", "load_average"}
 """
 
 from __future__ import annotations
@@ -101,6 +108,47 @@ def run_bench_train(data: list[str], profile: str, batch_size: int | None = None
     return result
 
 
+# levers that are attributes of the model's modules: switchable between steps of one run
+AB_LEVERS = {"factor_gru_input": "decoder", "best_mode_scales": "decoder", "skip_padded_rows": "encoder"}
+
+
+def run_ab(data: list[str], profile: str, lever: str, pairs: int = 30, batch_size: int | None = None,
+           threads: int | None = None, seed: int = 0, json_out: str | None = None,
+           model_overrides: dict[str, Any] | None = None, distinct_batches: int = 6,
+           warmup_pairs: int = 2) -> dict[str, Any]:
+    """Median step time with ``lever`` on and off, alternating step by step on the same batches
+    (see the module docstring)."""
+    if lever not in AB_LEVERS:
+        raise ValueError(f"--ab takes one of {sorted(AB_LEVERS)}, got {lever!r}")
+    if threads is not None:
+        torch.set_num_threads(threads)
+    run = build_training(TrainConfig(data=data, profile=profile, batch_size=batch_size, seed=seed, progress=False,
+                                     setup_batches=4, val_max_samples=0, model_overrides=model_overrides or {}))
+    module = getattr(run.net, AB_LEVERS[lever])
+    loader = iter(run.loader(epoch=0))
+    batches = [next(loader) for _ in range(distinct_batches)]
+    times: dict[bool, list[float]] = {True: [], False: []}
+    for i in range(2 * (pairs + warmup_pairs)):
+        on = i % 2 == 0
+        setattr(module, lever, on)
+        t0 = time.perf_counter()
+        run.step(batches[(i // 2) % distinct_batches])
+        if i >= 2 * warmup_pairs:
+            times[on].append(time.perf_counter() - t0)
+    setattr(module, lever, True)
+    on_ms, off_ms = (float(np.median(times[k])) * 1e3 for k in (True, False))
+    result = {"lever": lever, "step_ms_on": round(on_ms, 1), "step_ms_off": round(off_ms, 1),
+              "speedup": round(off_ms / on_ms, 3), "pairs": pairs, "batch_size": run.batch_size,
+              "threads": torch.get_num_threads(), "data": data, "profile": profile,
+              "machine": f"{platform.machine()}, {os.cpu_count()} cpus",
+              "load_average": [round(x, 2) for x in os.getloadavg()]}
+    print(json.dumps(result, indent=2))
+    if json_out:
+        Path(json_out).parent.mkdir(parents=True, exist_ok=True)
+        Path(json_out).write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
 def add_bench_train_command(bsub: argparse._SubParsersAction) -> None:
     from model.config import PROFILES
 
@@ -113,6 +161,9 @@ def add_bench_train_command(bsub: argparse._SubParsersAction) -> None:
     bt.add_argument("--threads", type=int, help="torch intra-op threads (default: torch's)")
     bt.add_argument("--without", action="append", default=[], choices=LEVERS,
                     help="turn a training-speed lever off (repeatable), to measure what it gives")
+    bt.add_argument("--ab", choices=sorted(AB_LEVERS),
+                    help="instead: this lever on and off at alternate steps of one run, on the same batches")
+    bt.add_argument("--pairs", type=int, default=30, help="--ab: timed on/off step pairs (default 30)")
     bt.add_argument("--workers", type=int, default=0,
                     help="DataLoader worker processes (default 0: batches built on the training thread)")
     bt.add_argument("--group-by-size", action="store_true",
@@ -124,6 +175,10 @@ def add_bench_train_command(bsub: argparse._SubParsersAction) -> None:
 
 def _cmd(args: argparse.Namespace) -> int:
     overrides = json.loads(args.model_config) if args.model_config else {}
+    if args.ab:
+        run_ab(args.data, args.profile, args.ab, args.pairs, args.batch_size, args.threads, json_out=args.json,
+               model_overrides=overrides)
+        return 0
     run_bench_train(args.data, args.profile, args.batch_size, args.steps, args.warmup, args.threads,
                     json_out=args.json, model_overrides=overrides, without=tuple(args.without),
                     workers=args.workers, group_by_size=args.group_by_size)
