@@ -17,6 +17,8 @@ import pytest
 from grpc_health.v1 import health_pb2, health_pb2_grpc
 
 from service._proto import forecaster_pb2_grpc as pb_grpc
+from service._proto import grpc_predict_v2_pb2 as v2
+from service._proto import grpc_predict_v2_pb2_grpc as v2_grpc
 from service.security import RateLimiter, TokenStore, bearer_token
 from tests.service.conftest import GRPC_OPTIONS, make_settings, start_in_thread, stop_service
 from tests.service.scenes import highway_request
@@ -185,13 +187,14 @@ def test_rest_needs_a_valid_token_except_on_the_probes(auth_service):
     http, payload = auth_service.http, highway_request()
     for token in (None, "wrong", TOKEN_A[:-1]):
         for method, path in (("POST", "/predict"), ("GET", "/v1/model"), ("GET", "/metrics"),
-                             ("GET", "/docs"), ("GET", "/openapi.json")):
+                             ("GET", "/docs"), ("GET", "/openapi.json"), ("GET", "/v1/tail-events"),
+                             ("GET", "/v2/models/saml"), ("POST", "/v2/models/saml/infer")):
             r = http.request(method, path, json=payload if method == "POST" else None, headers=_bearer(token))
             assert r.status_code == 401, (token, path)
             assert r.headers["www-authenticate"] == "Bearer"
             assert set(r.json()) == {"error", "message", "detail"} and r.json()["error"] == "unauthenticated"
     assert http.post("/predict", json=payload, headers={"authorization": TOKEN_A}).status_code == 401  # no scheme
-    for path in ("/healthz", "/readyz"):
+    for path in ("/healthz", "/readyz", "/v2/health/live", "/v2/health/ready", "/viz"):
         assert http.get(path).status_code == 200
     for token in (TOKEN_A, TOKEN_B):
         assert http.post("/predict", json=payload, headers=_bearer(token)).status_code == 200
@@ -214,8 +217,12 @@ def test_grpc_unary_and_streams_need_a_valid_token_health_does_not(auth_service)
         assert len(answers) == 50
         health = health_pb2_grpc.HealthStub(channel).Check(health_pb2.HealthCheckRequest(), timeout=10)
         assert health.status == health_pb2.HealthCheckResponse.SERVING
+        v2_stub = v2_grpc.GRPCInferenceServiceStub(channel)
+        assert v2_stub.ServerLive(v2.ServerLiveRequest(), timeout=10).live  # open, like the health service
+        assert _grpc_code(lambda: v2_stub.ModelMetadata(v2.ModelMetadataRequest(name="saml"), timeout=10)) == \
+            grpc.StatusCode.UNAUTHENTICATED
     metrics = auth_service.http.get("/metrics", headers=_bearer(TOKEN_A)).text
-    assert _sample(metrics, 'saml_refused_total{reason="unauthenticated",transport="grpc"}') >= 4
+    assert _sample(metrics, 'saml_refused_total{reason="unauthenticated",transport="grpc"}') >= 5
 
 
 def test_a_token_removed_from_the_file_is_refused_without_a_restart(auth_service, token_file):
