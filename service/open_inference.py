@@ -264,12 +264,10 @@ def output_tensors(call: InferCall, resp: PredictResponse) -> list[tuple[str, st
 def infer_response(call: InferCall, resp: PredictResponse, version: str) -> tuple[bytes, dict[str, str]]:
     """The ``/infer`` answer body and its headers (binary outputs appended after the JSON)."""
     binary_of = call.binary_output
-    values = _outputs(resp)
     outputs, blobs = [], []
-    for name, binary in binary_of.items():
-        datatype, arr = values[name]
+    for name, datatype, arr in output_tensors(call, resp):
         entry: dict[str, Any] = {"name": name, "datatype": datatype, "shape": list(arr.shape)}
-        if binary:
+        if binary_of[name]:
             blob = np.ascontiguousarray(arr).tobytes()
             entry["parameters"] = {"binary_data_size": len(blob)}
             blobs.append(blob)
