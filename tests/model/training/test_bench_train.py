@@ -78,4 +78,4 @@ def test_ab_alternates_a_module_lever_and_reports_both_medians(tmp_path):
     assert json.loads((tmp_path / "ab.json").read_text()) == res
     assert res["lever"] == "best_mode_scales" and res["pairs"] == 3 and res["batch_size"] == 8
     assert res["step_ms_on"] > 0 and res["step_ms_off"] > 0
-    assert res["speedup"] == round(res["step_ms_off"] / res["step_ms_on"], 3)
+    assert abs(res["speedup"] - res["step_ms_off"] / res["step_ms_on"]) < 0.01  # from unrounded medians
