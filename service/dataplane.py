@@ -632,7 +632,7 @@ class DataPlane:
                 continue
             top = (top_metrics(p.metrics, norm["mean"], norm["std"], METRIC_NAMES) if norm else [])
             self.tail_events.add(TailEvent(
-                time=TailEventBuffer.now(), scene_id=resp.scene_id, agent_id=p.agent_id,
+                time=time.time(), scene_id=resp.scene_id, agent_id=p.agent_id,
                 tail_index=p.tail_index, tail_index_std=p.tail_index_std, tail_category=p.tail_category,
                 top_metrics=top, latency_ms=round(latency_ms, 3), client=CURRENT_CLIENT.get(),
                 request=request or None))

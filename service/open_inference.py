@@ -14,7 +14,7 @@ for bad input naming the tensor, 503 when not ready or overloaded).
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
@@ -33,17 +33,18 @@ DTYPES: dict[str, np.dtype] = {"BOOL": np.dtype(bool), "INT8": np.dtype("<i1"), 
 FLOAT_TYPES = ("FP32", "FP64")
 INT_TYPES = ("INT8", "INT16", "INT32", "INT64", "UINT8")
 
-# name -> (datatypes accepted, rank, required); see docs/open_inference.md
-INPUTS: dict[str, tuple[tuple[str, ...], int, bool]] = {
-    "agent_xy": (FLOAT_TYPES, 3, True),      # [A, T, 2] metres
-    "agent_t": (FLOAT_TYPES, 2, True),       # [A, T] seconds
-    "agent_mask": (("BOOL",), 2, False),     # [A, T] valid samples (default all)
-    "agent_type": (("BYTES",), 1, False),    # [A] vehicle | pedestrian | cyclist | unknown
-    "lanes": (FLOAT_TYPES, 3, False),        # [L, P, 2] metres
-    "lane_mask": (("BOOL",), 2, False),      # [L, P]
-    "target_index": (INT_TYPES, 1, False),   # [N] rows of agent_xy to forecast (default: the v1 default)
+# name -> (datatypes accepted, shape with -1 for any size, required); see docs/open_inference.md
+INPUTS: dict[str, tuple[tuple[str, ...], list[int], bool]] = {
+    "agent_xy": (FLOAT_TYPES, [-1, -1, 2], True),   # [A, T, 2] metres
+    "agent_t": (FLOAT_TYPES, [-1, -1], True),       # [A, T] seconds
+    "agent_mask": (("BOOL",), [-1, -1], False),     # [A, T] valid samples (default all)
+    "agent_type": (("BYTES",), [-1], False),        # [A] vehicle | pedestrian | cyclist | unknown
+    "lanes": (FLOAT_TYPES, [-1, -1, 2], False),     # [L, P, 2] metres
+    "lane_mask": (("BOOL",), [-1, -1], False),      # [L, P]
+    "target_index": (INT_TYPES, [-1], False),       # [N] rows of agent_xy to forecast (default: the v1 default)
 }
 REQUEST_TENSOR = "request"  # BYTES [1]: one v1 JSON request instead of the tensors above
+REQUEST_TYPES = ("BYTES",)
 
 
 def _bad(field: str, message: str) -> InvalidRequest:
@@ -104,26 +105,33 @@ def _tensor(spec: dict[str, Any], binary: bytes | None, field: str) -> np.ndarra
     return arr.reshape(shape)
 
 
+def requested_outputs(header: dict[str, Any]) -> dict[str, bool]:
+    """The outputs a request asks for (all by default), in order, each with whether it is
+    wanted as binary data."""
+    default = bool((header.get("parameters") or {}).get("binary_data_output", False))
+    wanted = header.get("outputs")
+    if not wanted:
+        return {name: default for name in OUTPUTS}
+    out = {}
+    for spec in wanted:
+        name = spec.get("name") if isinstance(spec, dict) else None
+        if name not in OUTPUTS:
+            raise _bad("outputs", f"unknown output {name!r}; the model has {list(OUTPUTS)}")
+        out[name] = bool((spec.get("parameters") or {}).get("binary_data", default))
+    return out
+
+
 @dataclass
 class InferCall:
-    """A parsed ``/infer`` body: its JSON header, named inputs and the outputs asked for."""
+    """A parsed ``/infer`` call: its JSON header, named inputs and the outputs asked for (checked
+    when the call is parsed, so an unknown output is a bad request like a bad input)."""
 
     header: dict[str, Any]
     inputs: dict[str, np.ndarray | list[str]]
+    binary_output: dict[str, bool] = field(init=False)  # output name -> wanted as binary data
 
-    @property
-    def binary_output(self) -> dict[str, bool]:
-        default = bool((self.header.get("parameters") or {}).get("binary_data_output", False))
-        wanted = self.header.get("outputs")
-        if not wanted:
-            return {name: default for name in OUTPUTS}
-        out = {}
-        for spec in wanted:
-            name = spec.get("name") if isinstance(spec, dict) else None
-            if name not in OUTPUTS:
-                raise _bad("outputs", f"unknown output {name!r}; the model has {list(OUTPUTS)}")
-            out[name] = bool((spec.get("parameters") or {}).get("binary_data", default))
-        return out
+    def __post_init__(self) -> None:
+        self.binary_output = requested_outputs(self.header)
 
 
 def parse_infer_body(body: bytes, header_length: str | None) -> InferCall:
@@ -173,6 +181,9 @@ def decode_inputs(tensors: list[tuple[dict[str, Any], bytes | None]]) -> dict[st
             raise _bad(f"inputs[{i}].name", f"unknown input {name!r}; expected {list(INPUTS)} or {REQUEST_TENSOR!r}")
         if name in inputs:
             raise _bad(f"inputs[{name}]", "given twice")
+        accepted = REQUEST_TYPES if name == REQUEST_TENSOR else INPUTS[name][0]
+        if spec.get("datatype") not in accepted:
+            raise _bad(f"inputs[{name}].datatype", f"must be one of {list(accepted)}, got {spec.get('datatype')!r}")
         inputs[name] = _tensor(spec, binary, f"inputs[{name}]")
     return inputs
 
@@ -186,11 +197,11 @@ def v1_request(call: InferCall) -> PredictRequest:
             raise _bad(f"inputs[{REQUEST_TENSOR}]", "give the v1 request alone, without other tensors")
         (text,) = call.inputs[REQUEST_TENSOR] or [""]
         return PredictRequest.model_validate_json(text)
-    for name, (types, rank, required) in INPUTS.items():
+    for name, (_, shape, required) in INPUTS.items():
         if required and name not in call.inputs:
             raise _bad(f"inputs[{name}]", "required")
-        if name in call.inputs and np.ndim(call.inputs[name]) != rank and name != "agent_type":
-            raise _bad(f"inputs[{name}].shape", f"must have {rank} dimensions")
+        if name in call.inputs and np.ndim(call.inputs[name]) != len(shape):
+            raise _bad(f"inputs[{name}].shape", f"must have {len(shape)} dimensions")
     xy, t = call.inputs["agent_xy"], call.inputs["agent_t"]
     a, steps = t.shape
     if xy.shape != (a, steps, 2):
@@ -206,7 +217,7 @@ def v1_request(call: InferCall) -> PredictRequest:
     lanes = []
     if "lanes" in call.inputs:
         pts = call.inputs["lanes"]
-        if pts.ndim != 3 or pts.shape[2] != 2:
+        if pts.shape[2] != 2:
             raise _bad("inputs[lanes].shape", "must be [L, P, 2]")
         lmask = call.inputs.get("lane_mask", np.ones(pts.shape[:2], bool))
         if lmask.shape != pts.shape[:2]:
@@ -286,10 +297,7 @@ def infer_response(call: InferCall, resp: PredictResponse, version: str) -> tupl
 # ---- routes -------------------------------------------------------------------------------------
 def model_metadata(dataplane: DataPlane) -> dict[str, Any]:
     card = dataplane.model_card()
-    inputs = [{"name": n, "datatype": types[-1] if types != ("BYTES",) else "BYTES",
-               "shape": {"agent_xy": [-1, -1, 2], "agent_t": [-1, -1], "agent_mask": [-1, -1],
-                         "agent_type": [-1], "lanes": [-1, -1, 2], "lane_mask": [-1, -1],
-                         "target_index": [-1]}[n]} for n, (types, _, _) in INPUTS.items()]
+    inputs = [{"name": n, "datatype": types[-1], "shape": shape} for n, (types, shape, _) in INPUTS.items()]
     k, tf = card.num_modes or -1, round(card.future_seconds / card.dt)
     dims = {"N": -1, "K": k, "Tf": tf}
     outputs = [{"name": n, "datatype": d, "shape": [dims.get(s, s) for s in shape]} for n, (d, shape) in OUTPUTS.items()]

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 from collections import deque
 from dataclasses import asdict, dataclass
 from typing import Any, Sequence
@@ -61,10 +60,9 @@ class TailEventBuffer:
 
     def __init__(self, capacity: int, min_category: int) -> None:
         self.capacity, self.min_category = capacity, min_category
-        self._events: deque[TailEvent] = deque(maxlen=max(capacity, 1))
+        self._entries: deque[tuple[int, TailEvent]] = deque(maxlen=max(capacity, 1))  # (id, event)
         self._lock = threading.Lock()
         self._next_id = 0
-        self._ids: deque[int] = deque(maxlen=max(capacity, 1))
 
     @property
     def enabled(self) -> bool:
@@ -77,28 +75,23 @@ class TailEventBuffer:
         """Keep ``event`` (the oldest goes when full); returns its id."""
         with self._lock:
             self._next_id += 1
-            self._events.append(event)
-            self._ids.append(self._next_id)
+            self._entries.append((self._next_id, event))
             return self._next_id
 
     def __len__(self) -> int:
         with self._lock:
-            return len(self._events)
+            return len(self._entries)
+
+    def _visible(self, client: str | None, auth: bool) -> list[tuple[int, TailEvent]]:
+        """The entries ``client`` may see (all without ``auth``), oldest first."""
+        with self._lock:
+            entries = list(self._entries)
+        return [(i, e) for i, e in entries if not auth or e.client == client]
 
     def listing(self, client: str | None, auth: bool) -> list[dict[str, Any]]:
         """Newest first; with ``auth`` only ``client``'s own events."""
-        with self._lock:
-            pairs = list(zip(self._ids, self._events))
-        return [{"id": i, **e.public()} for i, e in reversed(pairs) if not auth or e.client == client]
+        return [{"id": i, **e.public()} for i, e in reversed(self._visible(client, auth))]
 
     def get(self, event_id: int, client: str | None, auth: bool) -> dict[str, Any] | None:
-        with self._lock:
-            pairs = list(zip(self._ids, self._events))
-        for i, e in pairs:
-            if i == event_id and (not auth or e.client == client):
-                return {"id": i, **e.public(with_request=True)}
-        return None
-
-    @staticmethod
-    def now() -> float:
-        return time.time()
+        return next(({"id": i, **e.public(with_request=True)} for i, e in self._visible(client, auth)
+                     if i == event_id), None)

@@ -135,3 +135,17 @@ def test_bad_body_is_400_and_the_server_keeps_serving(service):
                                                          "parameters": {"binary_data_size": 16}}]})
     assert r.status_code == 400 and "binary_data_size" in r.json()["error"]
     assert http.get("/v2/health/ready").json() == {"ready": True}
+
+
+def test_a_wrong_datatype_or_an_unknown_output_is_400_naming_it(service):
+    http = service.http
+    tensors = scene_tensors(plain_scene())
+    body = {"inputs": [{"name": "agent_xy", "datatype": "FP64", "shape": list(tensors["agent_xy"].shape),
+                        "data": tensors["agent_xy"].ravel().tolist()},
+                       {"name": "agent_t", "datatype": "INT32", "shape": list(tensors["agent_t"].shape),
+                        "data": [0] * tensors["agent_t"].size}]}
+    r = http.post("/v2/models/saml/infer", json=body)
+    assert r.status_code == 400 and "inputs[agent_t].datatype" in r.json()["error"]
+    body["inputs"][1].update(datatype="FP64", data=tensors["agent_t"].ravel().tolist())
+    r = http.post("/v2/models/saml/infer", json={**body, "outputs": [{"name": "nope"}]})
+    assert r.status_code == 400 and "unknown output 'nope'" in r.json()["error"]

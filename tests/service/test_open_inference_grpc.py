@@ -137,3 +137,11 @@ def test_the_real_tritonclient_grpc_gets_the_v1_answer(service, triton_grpc_pyth
     for n, p in enumerate(v1):
         np.testing.assert_allclose(out["prob"][n], [m["probability"] for m in p["modes"]], rtol=1e-6)
         assert out["tail_index"][n] == pytest.approx(p["tail_index"], rel=1e-6)
+
+
+def test_an_unknown_output_is_invalid_argument(stub):
+    req = infer_request(scene_tensors(plain_scene()), raw=True)
+    req.outputs.add(name="nope")
+    with pytest.raises(grpc.RpcError) as err:
+        stub.ModelInfer(req, timeout=30)
+    assert err.value.code() == grpc.StatusCode.INVALID_ARGUMENT and "unknown output" in err.value.details()
