@@ -91,9 +91,11 @@ def test_stream_caps_and_idle_streams(rows):
     many = one(rows, "3 timeouts/caps", "gRPC 300 concurrent streams on one connection")
     outcomes = dict(many.extra["outcomes"])
     assert outcomes.pop("answered", 0) <= 64  # all 1000 were served before
-    # the rest refused: by the stream cap (RESOURCE_EXHAUSTED) or, past max_concurrent_streams,
-    # by HTTP/2 REFUSED_STREAM (the client reports UNAVAILABLE, or INTERNAL for a write on it)
-    assert set(outcomes) <= {"RESOURCE_EXHAUSTED", "UNAVAILABLE", "INTERNAL"}, outcomes
+    # the rest refused: by the stream cap (RESOURCE_EXHAUSTED), past max_concurrent_streams by
+    # HTTP/2 REFUSED_STREAM (the client reports UNAVAILABLE, or INTERNAL for a write on it), or,
+    # admitted but with no frame read within stream_idle_timeout_s on a starved loop, closed by
+    # the idle limit (DEADLINE_EXCEEDED); never left hanging ("no answer")
+    assert set(outcomes) <= {"RESOURCE_EXHAUSTED", "UNAVAILABLE", "INTERNAL", "DEADLINE_EXCEEDED"}, outcomes
 
 
 def test_a_client_hanging_up_is_not_a_server_error(rows):

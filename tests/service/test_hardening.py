@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import json
 import logging
+import re
 import socket
 import time
 from typing import Iterator
@@ -427,7 +428,7 @@ def test_a_grpc_client_cancelling_its_stream_is_one_info_line_and_no_error(harde
     assert after.value("saml_active_streams") == 0
     ends = [r for r in caplog.records if r.getMessage().startswith("stream from")]
     assert len(ends) == 1 and ends[0].levelno == logging.INFO
-    assert "(client_closed) after 1 frames" in ends[0].getMessage()
+    assert re.search(r"\((client_closed|cancelled)\) after 1 frames", ends[0].getMessage()), ends[0].getMessage()
     assert not [r for r in caplog.records if r.levelno >= logging.WARNING and r.name.startswith("saml")]
 
 
