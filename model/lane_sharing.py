@@ -47,9 +47,7 @@ def share_lane_segments(batch: Batch, resolution: float = DEFAULT_RESOLUTION) ->
         seg_mask = batch.lane_mask[valid]  # [n, P]
         key = torch.cat([torch.round(seg_world / resolution).to(torch.int64).flatten(1),
                          seg_mask.to(torch.int64)], 1)
-        _, inverse = torch.unique(key, dim=0, return_inverse=True)
-        first = torch.full((int(inverse.max()) + 1,), seg_world.shape[0], dtype=torch.int64)
-        first = first.scatter_reduce(0, inverse, torch.arange(seg_world.shape[0]), "amin")
+        inverse, first = distinct_rows(key)
         anchored = seg_world[first] - seg_world[first, :1]
         points = (anchored * seg_mask[first][..., None]).float()
         mask = seg_mask[first]
@@ -57,6 +55,35 @@ def share_lane_segments(batch: Batch, resolution: float = DEFAULT_RESOLUTION) ->
     kw = {name: getattr(batch, name) for name in batch.__dataclass_fields__}
     kw.update(lane_shape_points=points, lane_shape_mask=mask, lane_shape_index=index)
     return Batch(**kw)
+
+
+_HASH_PRIME = 2_147_483_647  # 2^31 - 1: every partial product stays below 2^62
+_HASH_BASE = 1_000_003
+
+
+def _first_of_groups(inverse: torch.Tensor) -> torch.Tensor:
+    """``[U]`` the first row of each group of ``inverse [n]`` (group ids 0 .. U - 1)."""
+    first = torch.full((int(inverse.max()) + 1,), inverse.shape[0], dtype=torch.int64)
+    return first.scatter_reduce(0, inverse, torch.arange(inverse.shape[0]), "amin")
+
+
+def distinct_rows(key: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The distinct rows of ``key [n, W]`` (int64, n >= 1): ``inverse [n]`` (each row's group)
+    and ``first [U]`` (each group's first row).
+
+    ``torch.unique(dim=0)`` sorts whole rows (a few ms for a training batch's ~4 000 segment
+    slots); here the rows are hashed to one integer each (a polynomial mod 2^31 - 1), the hashes
+    made unique, and the grouping checked row by row against each group's first row, falling back
+    to ``unique(dim=0)`` should two different rows ever share a hash."""
+    h = torch.zeros(key.shape[0], dtype=torch.int64)
+    for column in (key % _HASH_PRIME).unbind(1):
+        h = (h * _HASH_BASE + column) % _HASH_PRIME
+    _, inverse = torch.unique(h, return_inverse=True)
+    first = _first_of_groups(inverse)
+    if not torch.equal(key[first][inverse], key):
+        _, inverse = torch.unique(key, dim=0, return_inverse=True)
+        first = _first_of_groups(inverse)
+    return inverse, first
 
 
 def gather_shared_shapes(shapes: torch.Tensor, index: torch.Tensor) -> torch.Tensor:

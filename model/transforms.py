@@ -447,8 +447,24 @@ def build_sample(scene: Scene, target_id: str, profile: Profile,
                   scene.scene_id, target_id, lane_index=lane_index)
 
 
-def collate(samples: list[Sample]) -> Batch:
+@dataclass
+class SampleBlock:
+    """Several samples' arrays already stacked (``ShardDataset.__getitems__``): the array
+    fields of ``Sample`` with a leading ``[B]`` (``theta`` and ``t_now`` ``[B]``; ``tail_metrics``
+    ``[B, 14]`` when computed ahead of training), and the ids."""
+
+    arrays: dict[str, np.ndarray]
+    scene_ids: list[str]
+    target_ids: list[str]
+
+    def __len__(self) -> int:
+        return len(self.scene_ids)
+
+
+def collate(samples: list[Sample] | SampleBlock) -> Batch:
     """Stack samples into a ``Batch`` (for ``DataLoader(collate_fn=collate)``)."""
+    if isinstance(samples, SampleBlock):
+        return _collate_block(samples)
     def stack(name: str, dtype=None) -> torch.Tensor:
         arr = np.stack([getattr(s, name) for s in samples])
         t = torch.from_numpy(arr)
@@ -466,3 +482,18 @@ def collate(samples: list[Sample]) -> Batch:
         tail_metrics=(stack("tail_metrics", torch.float32)
                       if all(s.tail_metrics is not None for s in samples) else None),
     )
+
+
+_BATCH_DTYPES = {"hist": torch.float32, "hist_mask": torch.bool, "agent_type": torch.int64,
+                 "agent_size": torch.float32, "lanes": torch.float32, "lane_mask": torch.bool,
+                 "fut": torch.float32, "fut_mask": torch.bool, "origin": torch.float64,
+                 "theta": torch.float64, "t_now": torch.float64}
+
+
+def _collate_block(block: SampleBlock) -> Batch:
+    a = block.arrays
+    fields = {name: torch.from_numpy(np.ascontiguousarray(a[name])).to(dtype)
+              for name, dtype in _BATCH_DTYPES.items()}
+    metrics = a.get("tail_metrics")
+    return Batch(**fields, scene_ids=block.scene_ids, target_ids=block.target_ids,
+                 tail_metrics=None if metrics is None else torch.from_numpy(np.ascontiguousarray(metrics)).float())

@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from model.transforms import Sample
+from model.transforms import Sample, SampleBlock
 
 MANIFEST = "manifest.json"
 ARRAY_FIELDS = ("hist", "hist_mask", "agent_type", "agent_size", "lanes", "lane_mask",
@@ -186,6 +186,26 @@ class ShardDataset(Dataset):
                    scene_id=str(a["scene_id"][j]), target_id=str(a["target_id"][j]),
                    labels={n[len(LABEL_PREFIX):]: int(a[n][j]) for n in a if n.startswith(LABEL_PREFIX)})
         return s
+
+    def __getitems__(self, items: list[int]) -> SampleBlock:
+        """Rows ``items`` stacked, one fancy index per field and shard (``DataLoader`` calls
+        this for a whole batch instead of ``__getitem__`` per row; ``collate`` takes either)."""
+        rows = self.indices[np.asarray(items, dtype=np.int64)]
+        shard = np.searchsorted(self._starts, rows, side="right") - 1
+        names = ARRAY_FIELDS + STRING_FIELDS
+        parts: dict[str, list[np.ndarray]] = {n: [] for n in names}
+        order = []
+        for k in dict.fromkeys(shard.tolist()):  # shards in order of first appearance
+            at = np.flatnonzero(shard == k)
+            a = self._shard(k)
+            local = rows[at] - self._starts[k]
+            for n in names:
+                parts[n].append(a[n][local])
+            order.append(at)
+        back = np.argsort(np.concatenate(order), kind="stable")  # rows back in ``items`` order
+        arrays = {n: np.concatenate(v)[back] for n, v in parts.items()}
+        return SampleBlock({n: arrays[n] for n in ARRAY_FIELDS},
+                           [str(x) for x in arrays["scene_id"]], [str(x) for x in arrays["target_id"]])
 
     def iter_arrays(self) -> Iterator[dict[str, np.ndarray]]:
         """Whole shards in order (fast path for statistics), restricted to ``indices``."""

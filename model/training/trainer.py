@@ -42,7 +42,7 @@ from model.saml.losses import saml_loss
 from model.inference.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint, state_manifest
 from model.lane_sharing import share_lane_segments
 from model.scene import Batch
-from model.transforms import collate
+from model.transforms import SampleBlock, collate
 
 LOSS_TERMS = ("total", "task", "reg", "cls", "ti", "meta", "sep", "maml", "kl")
 
@@ -119,6 +119,16 @@ class WithTailMetrics(Dataset):
 
     def __getitem__(self, i: int):
         return replace(self.ds[i], tail_metrics=self.values[i])
+
+    def __getitems__(self, items: list[int]):
+        """A whole batch: stacked (``SampleBlock``) when ``ds`` reads batches, else samples."""
+        if not hasattr(self.ds, "__getitems__"):
+            return [self[i] for i in items]
+        block = self.ds.__getitems__(items)
+        if not isinstance(block, SampleBlock):
+            return [replace(s, tail_metrics=self.values[i]) for s, i in zip(block, items)]
+        block.arrays["tail_metrics"] = self.values[np.asarray(items, dtype=np.int64)]
+        return block
 
 
 @torch.no_grad()

@@ -2,7 +2,7 @@ import numpy as np
 import torch
 
 from model.config import SAMLConfig, get_profile
-from model.lane_sharing import share_lane_segments, world_lane_points
+from model.lane_sharing import _HASH_BASE, distinct_rows, share_lane_segments, world_lane_points
 from model.saml import SAML
 from model.transforms import build_sample, collate
 from tests.synthetic import SMALL_MODEL, synthetic_scene
@@ -60,3 +60,25 @@ def test_trimmed_keeps_used_slots_and_one_of_each_axis():
     empty.lane_mask[:] = False
     e = empty.trimmed()
     assert e.hist.shape[1] == 2 and e.lanes.shape[1] == 1
+
+
+def _groups(inverse: torch.Tensor) -> set[tuple[int, ...]]:
+    """The partition of rows that ``inverse`` describes, independent of the group numbering."""
+    return {tuple(torch.nonzero(inverse == g).flatten().tolist()) for g in inverse.unique().tolist()}
+
+
+def test_distinct_rows_groups_rows_like_torch_unique():
+    gen = torch.Generator().manual_seed(0)
+    key = torch.randint(-3, 3, (500, 6), generator=gen)  # many repeats, negative values too
+    inverse, first = distinct_rows(key)
+    _, expected = torch.unique(key, dim=0, return_inverse=True)
+    assert _groups(inverse) == _groups(expected)
+    assert torch.equal(key[first][inverse], key)
+    assert torch.equal(first, torch.tensor([int(torch.nonzero(inverse == g)[0]) for g in range(first.shape[0])]))
+
+
+def test_distinct_rows_keeps_rows_apart_when_their_hashes_collide():
+    key = torch.tensor([[1, 0], [0, _HASH_BASE], [1, 0]])  # rows 0 and 1 hash alike
+    inverse, first = distinct_rows(key)
+    assert _groups(inverse) == {(0, 2), (1,)}
+    assert torch.equal(key[first][inverse], key)

@@ -3,12 +3,13 @@ import hashlib
 
 import numpy as np
 import pytest
+import torch
 
 from model.config import get_profile
 from model.data.shards import ShardDataset, ShardWriter
 from model.data.sources import open_dataset, parse_spec
 from model.data.stats import dataset_stats
-from model.transforms import build_sample
+from model.transforms import build_sample, collate
 from tests.model.test_transforms import make_scene
 
 HW = get_profile("highway")
@@ -71,3 +72,21 @@ def test_stats_on_constant_velocity_windows(tmp_path):
     assert st["frac_hard_brake"] == 0 and st["frac_lane_change"] == 0
     assert st["speed_mps"]["p50"] == pytest.approx(20.0, abs=0.01)
     assert st["labels"]["hard_brake"] == pytest.approx(0.1)
+
+
+def test_a_batch_read_at_once_equals_its_rows_read_one_by_one(tmp_path):
+    s = build_sample(make_scene(), "t", HW)
+    w = ShardWriter(tmp_path / "a", "highway", "test", shard_size=4)
+    for i in range(11):  # rows that differ, over three shards
+        w.add(dataclasses.replace(s, hist=s.hist + i, theta=0.1 * i, t_now=float(i), target_id=f"t{i}"),
+              {"split": i % 2})
+    w.close()
+    ds = ShardDataset(tmp_path / "a", indices=[0, 2, 3, 5, 8, 9, 10])
+    items = [6, 0, 3, 1, 5, 4]  # across the shards, out of order
+    block, rows = collate(ds.__getitems__(items)), collate([ds[i] for i in items])
+    for name, value in vars(rows).items():
+        if isinstance(value, torch.Tensor):
+            assert torch.equal(getattr(block, name), value) and getattr(block, name).dtype == value.dtype, name
+        else:
+            assert getattr(block, name) == value, name
+    assert block.target_ids == ["t10", "t0", "t5", "t2", "t9", "t8"]

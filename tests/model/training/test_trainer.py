@@ -4,10 +4,13 @@ import json
 import numpy as np
 import pytest
 import torch
+from torch.utils.data import Subset
 
+from model.data.sources import open_dataset
 from model.inference.checkpoint import CheckpointError, load_checkpoint, read_checkpoint
 from model.training.evaluate import evaluate
-from model.training.trainer import TrainConfig, train
+from model.training.trainer import TrainConfig, WithTailMetrics, train
+from model.transforms import SampleBlock, collate
 from tests.synthetic import SMALL_MODEL
 
 
@@ -121,3 +124,16 @@ def test_validate_leaves_a_training_model_in_training_mode(run, shards):
     net.eval()
     validate(net, open_dataset(f"sim:{shards}", "highway", "val"), 0.2)
     assert not net.training
+
+
+def test_tail_metrics_attached_to_a_batch_read_at_once_equal_the_row_by_row_ones(shards):
+    ds = open_dataset(f"sim:{shards}", "highway", "train")
+    values = np.arange(len(ds) * 14, dtype=np.float32).reshape(len(ds), 14)
+    with_metrics = WithTailMetrics(Subset(ds, list(range(1, len(ds)))), values[1:])
+    items = [5, 0, 40, 3]
+    block = with_metrics.__getitems__(items)
+    assert isinstance(block, SampleBlock)  # Subset passes the batch read through
+    rows = collate([with_metrics[i] for i in items])
+    assert torch.equal(collate(block).tail_metrics, rows.tail_metrics)
+    assert torch.equal(collate(block).tail_metrics, torch.from_numpy(values[[6, 1, 41, 4]]))
+    assert torch.equal(collate(block).hist, rows.hist)
