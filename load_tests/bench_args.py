@@ -59,6 +59,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stream-max-backlog", type=int,
                    help="server: frames a stream may have waiting before the oldest is dropped "
                         "(SAML_STREAM_MAX_BACKLOG; default unbounded)")
+    p.add_argument("--batch-wait-ms", type=float,
+                   help="server micro-batching wait (saml serve --batch-wait-ms; needs --workers >= 2)")
     p.add_argument("--profile-server", type=Path, metavar="DIR", help="py-spy the server into DIR per phase")
     p.add_argument("--raw-dir", type=Path, help="write every call of each tool as CSV here")
     p.add_argument("--json", type=Path, help="write the results here")

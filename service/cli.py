@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 SERVE_FLAGS: dict[str, str] = {
     "checkpoint": "checkpoint", "model": "model", "backend": "backend", "export_cache": "export_cache",
     "host": "host",
-    "http_port": "http_port", "grpc_port": "grpc_port", "workers": "workers",
+    "http_port": "http_port", "grpc_port": "grpc_port", "workers": "workers", "batch_wait_ms": "batch_wait_ms", "batch_max_targets": "batch_max_targets",
     "intra_op_threads": "intra_op_threads", "max_pending": "max_pending", "retry_after": "retry_after_s",
     "max_body_bytes": "max_body_bytes", "max_agents": "max_agents", "max_lanes": "max_lanes",
     "max_lane_points": "max_lane_points", "max_history_points": "max_history_points",
@@ -122,6 +122,10 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--grpc-port", type=int, help="default 50051; 0 picks a free port (logged)")
     sv.add_argument("--workers", type=int, help="inference threads (default 1)")
     sv.add_argument("--intra-op-threads", type=int, help="torch/ORT threads (default cores // workers)")
+    sv.add_argument("--batch-wait-ms", type=float,
+                    help="micro-batching: calls reaching the forward within this many ms share it "
+                         "(default 0: off; needs --workers >= 2)")
+    sv.add_argument("--batch-max-targets", type=int, help="targets of one shared forward at most (default 64)")
     sv.add_argument("--max-pending", type=int, help="queued + running predictions before 503 (default 64)")
     sv.add_argument("--retry-after", type=int, help="seconds a refused call is told to wait: REST Retry-After, "
                                                     "gRPC retry-after metadata (default 1)")

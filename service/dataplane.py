@@ -44,6 +44,7 @@ from model.config import Profile
 from model.inference.predictor import OrtOptions, Predictor, TargetPrediction, Timing, eligible_targets, load_predictor
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
 from service.lanes import check_lane_budget, crop_lanes, crop_radius
+from service.micro_batcher import MicroBatcher
 from service.observability import ServiceMetrics
 from model.saml.tail_metrics import METRIC_NAMES
 from service.security import CURRENT_CLIENT, AccessPolicy
@@ -465,7 +466,10 @@ class DataPlane:
         self.draining = False  # set on shutdown: not ready any more, in-flight calls still served
         self._executor = ThreadPoolExecutor(settings.workers, thread_name_prefix="saml-infer")
         self._pending = 0  # calls submitted whose work has not ended (a timed-out running call counts)
+        self._running = 0  # calls an inference thread is running now
         self._pending_lock = threading.Lock()
+        self.batcher = (MicroBatcher(settings.batch_wait_ms / 1e3, settings.batch_max_targets, lambda: self._running)
+                        if settings.batch_wait_ms > 0 and settings.workers > 1 else None)
 
     # ---- lifecycle --------------------------------------------------------------------------
     def load(self) -> Predictor:
@@ -596,7 +600,7 @@ class DataPlane:
         budget = min(self.settings.request_timeout_s, timeout_s if timeout_s is not None else float("inf"))
         until = Deadline.after(budget if deadline else float("inf"))
         self._admit()
-        future = self._executor.submit(_run_with_deadline, until, fn, args)
+        future = self._executor.submit(self._run_counted, until, fn, args)
         future.add_done_callback(self._release)  # when the work ends or is cancelled unstarted
         try:
             wait_s = max(until.remaining(), 0.0) if deadline else None
@@ -604,6 +608,15 @@ class DataPlane:
         except asyncio.TimeoutError:
             raise DeadlineExceeded(f"no answer within the deadline of {budget:.3g} s; the call was dropped, "
                                    f"retry later") from None
+
+    def _run_counted(self, deadline: Deadline, fn: Callable[..., T], args: tuple) -> T:
+        with self._pending_lock:
+            self._running += 1
+        try:
+            return _run_with_deadline(deadline, fn, args)
+        finally:
+            with self._pending_lock:
+                self._running -= 1
 
     async def predict(self, parse: Callable[[], PredictRequest], timeout_s: float | None = None) -> PredictResponse:
         """Parse (in the pool), validate, forecast and build the v1 response."""
@@ -666,7 +679,11 @@ class DataPlane:
             return []
         try:
             timing = Timing()
-            preds = predictor.predict(scene, targets, num_modes, mc, timing=timing)
+            if self.batcher is None:
+                preds = predictor.predict(scene, targets, num_modes, mc, timing=timing)
+            else:
+                preds, shared = self.batcher.run(predictor, scene, targets, num_modes, mc, timing)
+                self.metrics.batch_targets.observe(shared)
         except Exception:  # noqa: BLE001 - a predictor bug must not take the worker down
             raise internal_error(f"prediction failed on scene {scene.scene_id!r} ({len(targets)} targets)") from None
         backend = self.model_info().backend

@@ -124,6 +124,9 @@ class ServiceMetrics:
         self.budget.set(latency_budget_s)
         self.tail_index = Histogram("saml_tail_index", "Predicted Tail Index per target.",
                                     buckets=TAIL_INDEX_BUCKETS, registry=r)
+        self.batch_targets = Histogram("saml_batch_targets",
+                                       "Targets of the forward each call shared (micro-batching on).",
+                                       buckets=(1, 2, 4, 8, 16, 32, 64, 128, 256), registry=r)
         self.tail_events = Counter("saml_tail_events",
                                    "Targets whose Tail Index exceeds a configured threshold, by the "
                                    "highest threshold exceeded.", ["category"], registry=r)

@@ -58,6 +58,11 @@ class ServiceSettings(BaseSettings):
     intra_op_threads: int | None = Field(None, ge=1, le=256,
                                          description="torch/ORT intra-op threads; default cores // workers")
     max_pending: int = Field(64, ge=1, description="queued + running predictions before 503 / RESOURCE_EXHAUSTED")
+    batch_wait_ms: float = Field(0.0, ge=0, le=50, description="micro-batching: calls reaching the forward "
+                                 "within this many ms of each other share one (0: off; needs workers >= 2; "
+                                 "service.micro_batcher)")
+    batch_max_targets: int = Field(64, ge=1, le=4096, description="a shared forward gathers at most this many "
+                                                                  "targets")
     retry_after_s: int = Field(1, ge=1, le=3600, description="retry hint of a refused call: REST Retry-After, "
                                                             "gRPC trailing metadata retry-after (seconds)")
 
