@@ -234,7 +234,14 @@ def run_bench(cfg: BenchConfig) -> dict[str, Any]:
             info = httpx.get(f"{server.http_url}/v1/model", trust_env=False, timeout=10).json()
             result["server"] = {"model": info, "pid": server.pid, "serve_args": cfg.serve_args()}
             for tool in cfg.tools:
-                record, srv = asyncio.run(_phase(server, cfg, tool, _load(tool, cfg, bank, server)))
+                try:
+                    record, srv = asyncio.run(_phase(server, cfg, tool, _load(tool, cfg, bank, server)))
+                except Exception as e:
+                    if server.proc.poll() is None:
+                        raise
+                    tail = "".join(server.lines[-40:])
+                    raise RuntimeError(f"the server exited with code {server.proc.returncode} during the {tool} "
+                                       f"phase; its log ends:\n{tail}") from e
                 result[tool] = _tool_result(tool, record, srv, cfg, bank)
                 if cfg.raw_dir is not None:
                     write_raw_csv(record, cfg.raw_dir / f"{tool}.csv")

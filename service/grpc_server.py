@@ -316,6 +316,7 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
         clock = Stopwatch()
         code, message, errors, retry = grpc.StatusCode.OK, "", [], False
         limits = self.dataplane.limits
+        peer = context.peer()  # read while the call is alive: after a cancel it is freed memory
         with self.metrics.track_in_flight(TRANSPORT):
             try:
                 if isinstance(request, MalformedMessage):
@@ -334,7 +335,7 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
                 retry = isinstance(e, RETRYABLE)
             except asyncio.CancelledError:
                 code = grpc.StatusCode.CANCELLED
-                log.info("client %s went away during Predict", context.peer())
+                log.info("client %s went away during Predict", peer)
                 raise
             except Exception:  # noqa: BLE001 - never let a bug take the server down
                 error_id = new_error_id()
@@ -363,7 +364,10 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
         except ServiceError as e:
             await self._refuse_stream(context, grpc.StatusCode.UNAVAILABLE, "unavailable", str(e))
             return
-        peer = peer_address(context.peer())
+        # The peer is read once, here: grpc core frees the peer string when a call is cancelled,
+        # and context.peer() after that read freed memory (a SIGSEGV under load, grpc/grpc#29069).
+        full_peer = context.peer()
+        peer = peer_address(full_peer)
         refused = self.slots.acquire(peer)
         if refused is not None:
             limit = self.slots.max_streams if refused == "server_limit" else self.slots.max_per_peer
@@ -372,13 +376,14 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
                                       f"too many open streams {where} (limit {limit}); retry later")
             return
         try:
-            async for result in self._stream(request_iterator, context, StreamState(profile, self.dataplane.settings)):
+            async for result in self._stream(request_iterator, context, full_peer,
+                                             StreamState(profile, self.dataplane.settings)):
                 yield result
         finally:
             self.slots.release(peer)
 
     async def _stream(self, request_iterator: AsyncIterator[pb.Frame], context: grpc.aio.ServicerContext,
-                      state: StreamState) -> AsyncIterator[pb.FrameResult]:
+                      peer: str, state: StreamState) -> AsyncIterator[pb.FrameResult]:
         settings = self.dataplane.settings
         model = self._model_message()
         max_backlog = settings.stream_max_backlog
@@ -417,7 +422,7 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
             reader.cancel()
             self.metrics.active_streams.dec()
             self.metrics.stream_agents.dec(tracked)
-            self._stream_ended(ended, context.peer(), frames, tracked)
+            self._stream_ended(ended, peer, frames, tracked)
 
     def _stream_ended(self, reason: str, peer: str, frames: int, tracked: int) -> None:
         """One INFO line and one count per stream end; a client gone mid-frame is a disconnect
