@@ -109,10 +109,12 @@ checkpoint-highway-ngsim: setup
 	  --summary runs/highway-ngsim/train_summary.json --command "make checkpoint-highway-ngsim" \
 	  --heldout 'runs/highway-ngsim-1-14/best.pt=$(NGSIM_1_14)'
 
-# Lint first (ruff, pyproject [tool.ruff]), then the suite. pytest exits 5 when it collects no
+# Lint first (ruff, pyproject [tool.ruff]; mypy on model/inference and service, pyproject
+# [tool.mypy]), then the suite. pytest exits 5 when it collects no
 # test (e.g. a -k filter matching nothing): say so, exit 0.
 test: setup
 	$(BIN)/ruff check model service load_tests tests tools
+	$(BIN)/mypy
 	@$(BIN)/python -m pytest -q tests $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests"; exit 0; fi; exit $$rc
 

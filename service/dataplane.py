@@ -305,7 +305,7 @@ def check_limits(req: PredictRequest, limits: Limits) -> list[FieldError]:
         return errors
     errors += check_agent_ids([a.id for a in req.agents], limits)
     for i, a in enumerate(req.agents):
-        errors += check_timestamps(a.t, lambda j, i=i: f"agents[{i}].t[{j}]", limits)
+        errors += check_timestamps(a.t, lambda j: f"agents[{i}].t[{j}]", limits)
         for name in ("x", "y"):
             j = _first_out_of_range(getattr(a, name), limits.max_coordinate)
             if j is not None:

@@ -51,6 +51,14 @@ def _bad(field: str, message: str) -> InvalidRequest:
     return InvalidRequest([FieldError(field, message)])
 
 
+def _numeric(call: "InferCall", name: str) -> np.ndarray:
+    """The numeric tensor ``name`` of a call (a BYTES tensor there is refused, naming it)."""
+    value = call.inputs[name]
+    if not isinstance(value, np.ndarray):
+        raise _bad(f"inputs[{name}].datatype", "must be a numeric tensor, not BYTES")
+    return value
+
+
 # ---- decoding -----------------------------------------------------------------------------------
 def _bytes_elements(raw: bytes, field: str) -> list[bytes]:
     """The protocol's BYTES serialisation: each element a 4-byte little-endian length, then it."""
@@ -202,11 +210,11 @@ def v1_request(call: InferCall) -> PredictRequest:
             raise _bad(f"inputs[{name}]", "required")
         if name in call.inputs and np.ndim(call.inputs[name]) != len(shape):
             raise _bad(f"inputs[{name}].shape", f"must have {len(shape)} dimensions")
-    xy, t = call.inputs["agent_xy"], call.inputs["agent_t"]
+    xy, t = _numeric(call, "agent_xy"), _numeric(call, "agent_t")
     a, steps = t.shape
     if xy.shape != (a, steps, 2):
         raise _bad("inputs[agent_xy].shape", f"must be [A, T, 2] = [{a}, {steps}, 2] like agent_t [A, T]")
-    mask = call.inputs.get("agent_mask", np.ones((a, steps), bool))
+    mask = _numeric(call, "agent_mask") if "agent_mask" in call.inputs else np.ones((a, steps), bool)
     if mask.shape != (a, steps):
         raise _bad("inputs[agent_mask].shape", f"must be [{a}, {steps}] like agent_t")
     types = call.inputs.get("agent_type", ["vehicle"] * a)
@@ -216,16 +224,16 @@ def v1_request(call: InferCall) -> PredictRequest:
                "x": xy[i, :, 0][mask[i]].tolist(), "y": xy[i, :, 1][mask[i]].tolist()} for i in range(a)]
     lanes = []
     if "lanes" in call.inputs:
-        pts = call.inputs["lanes"]
+        pts = _numeric(call, "lanes")
         if pts.shape[2] != 2:
             raise _bad("inputs[lanes].shape", "must be [L, P, 2]")
-        lmask = call.inputs.get("lane_mask", np.ones(pts.shape[:2], bool))
+        lmask = _numeric(call, "lane_mask") if "lane_mask" in call.inputs else np.ones(pts.shape[:2], bool)
         if lmask.shape != pts.shape[:2]:
             raise _bad("inputs[lane_mask].shape", f"must be {list(pts.shape[:2])} like lanes")
         lanes = [{"id": f"l{j}", "points": pts[j][lmask[j]].tolist()} for j in range(pts.shape[0])]
     targets = None
     if "target_index" in call.inputs:
-        idx = call.inputs["target_index"]
+        idx = _numeric(call, "target_index")
         if ((idx < 0) | (idx >= a)).any():
             raise _bad("inputs[target_index].data", f"rows must be in 0 .. {a - 1}")
         targets = [f"a{int(i)}" for i in idx]
@@ -300,7 +308,8 @@ def model_metadata(dataplane: DataPlane) -> dict[str, Any]:
     inputs = [{"name": n, "datatype": types[-1], "shape": shape} for n, (types, shape, _) in INPUTS.items()]
     k, tf = card.num_modes or -1, round(card.future_seconds / card.dt)
     dims = {"N": -1, "K": k, "Tf": tf}
-    outputs = [{"name": n, "datatype": d, "shape": [dims.get(s, s) for s in shape]} for n, (d, shape) in OUTPUTS.items()]
+    outputs = [{"name": n, "datatype": d, "shape": [dims.get(s, s) if isinstance(s, str) else s for s in shape]}
+               for n, (d, shape) in OUTPUTS.items()]
     return {"name": MODEL_NAME, "versions": [card.version], "platform": f"saml_{card.backend}",
             "inputs": inputs, "outputs": outputs}
 

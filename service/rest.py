@@ -21,7 +21,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-from typing import Any, AsyncIterator
+from typing import Any, AsyncIterator, Protocol, Sequence
 
 from fastapi import FastAPI, Request
 from fastapi.openapi.utils import get_openapi
@@ -60,7 +60,7 @@ class BodyTimeout(Exception):
     """The request body did not arrive within ``http_body_timeout_s`` (408)."""
 
 
-def error_response(status: int, error: str, message: str, fields: list[FieldError] = (),
+def error_response(status: int, error: str, message: str, fields: Sequence[FieldError] = (),
                    headers: dict[str, str] | None = None) -> JSONResponse:
     body = ErrorOut(error=error, message=message,
                     detail=[{"field": f.field, "message": f.message} for f in fields])
@@ -96,12 +96,21 @@ class BodyBudget:
         self.held -= n
 
 
+class BodyCounter(Protocol):
+    """What a ``BodyReader`` feeds each chunk to: the limits the body is known to break so far
+    (empty while none; ``errors`` keeps them)."""
+
+    errors: list[FieldError]
+
+    def feed(self, chunk: bytes) -> list[FieldError]: ...
+
+
 class BodyReader:
     """One request's body under the limits of the module docstring. Its bytes count against the
     ``BodyBudget`` until ``release`` (call it once the body is not needed any more)."""
 
     def __init__(self, request: Request, limit: int, timeout_s: float, budget: BodyBudget,
-                 counter: JsonShapeCounter) -> None:
+                 counter: BodyCounter) -> None:
         self.request, self.limit, self.timeout_s = request, limit, timeout_s
         self.budget, self.counter = budget, counter
         self.held = self.received = 0
@@ -169,8 +178,8 @@ class _Uncounted:
 
     errors: list[FieldError] = []
 
-    def feed(self, chunk: bytes) -> bool:
-        return False
+    def feed(self, chunk: bytes) -> list[FieldError]:
+        return []
 
 
 # ---- access -------------------------------------------------------------------------------------
@@ -264,7 +273,9 @@ def create_app(dataplane: DataPlane) -> FastAPI:
     settings = dataplane.settings
     limits = dataplane.limits
     budget = BodyBudget(settings.max_buffered_body_bytes)
-    docs = {} if settings.docs else {"docs_url": None, "redoc_url": None, "openapi_url": None}
+    body_limit = settings.max_body_bytes
+    assert body_limit is not None  # the settings fill it in from the limits
+    docs: dict[str, Any] = {} if settings.docs else {"docs_url": None, "redoc_url": None, "openapi_url": None}
     app = FastAPI(
         title="SAML motion forecasting", version=_model_pkg.__version__, **docs,
         description="Multimodal trajectory forecasts with the SAML Tail Index (v1 JSON contract). "
@@ -325,7 +336,7 @@ def create_app(dataplane: DataPlane) -> FastAPI:
     async def predict(request: Request) -> Response:
         require_json(request)
         counter = JsonShapeCounter(limits.max_agents, limits.max_lanes, limits.max_json_commas())
-        reader = BodyReader(request, settings.max_body_bytes, settings.http_body_timeout_s, budget, counter)
+        reader = BodyReader(request, body_limit, settings.http_body_timeout_s, budget, counter)
         try:
             body = await reader.read()
             resp = await dataplane.predict(lambda: PredictRequest.model_validate_json(body))
@@ -335,7 +346,7 @@ def create_app(dataplane: DataPlane) -> FastAPI:
 
     @contextlib.asynccontextmanager
     async def read_tensor_body(request: Request) -> AsyncIterator[bytes]:
-        reader = BodyReader(request, settings.max_body_bytes, settings.http_body_timeout_s, budget, _Uncounted())
+        reader = BodyReader(request, body_limit, settings.http_body_timeout_s, budget, _Uncounted())
         try:
             yield await reader.read()
         finally:

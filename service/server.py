@@ -18,7 +18,7 @@ import signal
 import socket
 import sys
 import threading
-from typing import TYPE_CHECKING, Iterator
+from typing import TYPE_CHECKING, Any, Iterator
 
 import uvicorn
 
@@ -64,7 +64,7 @@ def bind_socket(host: str, port: int) -> socket.socket:
     return sock
 
 
-def tls_options(s: ServiceSettings) -> dict[str, str]:
+def tls_options(s: ServiceSettings) -> dict[str, Any]:
     """uvicorn's HTTPS options. The client CA is gRPC's alone: HTTP probes (kubelet, balancers)
     cannot present a client certificate, so HTTPS verifies the server only."""
     if s.tls_cert is None:
@@ -112,8 +112,10 @@ class ServiceRuntime:
         protocol = guarded_protocol(s.http_max_connections, s.http_header_timeout_s, s.http_body_timeout_s,
                                     s.retry_after_s, self.metrics)
         config = uvicorn.Config(self.app, log_config=None, log_level=s.log_level, access_log=False,
-                                timeout_graceful_shutdown=max(s.grace_period_s, 0.1), lifespan="off",
-                                http=protocol, timeout_keep_alive=s.http_keepalive_timeout_s,
+                                # uvicorn takes float seconds; its annotations say int
+                                timeout_graceful_shutdown=max(s.grace_period_s, 0.1),  # type: ignore[arg-type]
+                                lifespan="off", http=protocol,
+                                timeout_keep_alive=s.http_keepalive_timeout_s,  # type: ignore[arg-type]
                                 server_header=False, **tls_options(s))
         self._uvicorn = _EmbeddedUvicorn(config)
         self._uvicorn_task = asyncio.create_task(self._uvicorn.serve(sockets=[sock]))

@@ -115,7 +115,8 @@ class TorchBackend:
     name = "torch"
 
     def __init__(self, net: torch.nn.Module, mc_noise: np.ndarray) -> None:
-        self.net = net.eval()
+        # SAML or its TorchScript module; both expose forward_tensors(_cached) and lane_shapes
+        self.net: Any = net.eval()
         self.mc_noise = torch.from_numpy(mc_noise)
 
     @staticmethod
@@ -328,8 +329,8 @@ def trim_padding(inputs: dict[str, np.ndarray], lane_shapes: np.ndarray | None =
     the profile's maxima; padded slots are masked, so the outputs do not change, measured
     bit-identical on ONNX Runtime, but every slot costs time: ~25 us per agent slot at batch 1).
     Keeps at least ``MIN_AGENT_SLOTS`` and ``MIN_LANE_SLOTS`` slots."""
-    agents = _used_slots(inputs["hist_mask"].any(-1), MIN_AGENT_SLOTS)
-    lanes = _used_slots(inputs["lane_mask"].any(-1), MIN_LANE_SLOTS)
+    agents = _used_slots(np.asarray(inputs["hist_mask"].any(-1)), MIN_AGENT_SLOTS)
+    lanes = _used_slots(np.asarray(inputs["lane_mask"].any(-1)), MIN_LANE_SLOTS)
     out = {k: v[:, :agents] if k in AGENT_INPUTS else v[:, :lanes] if k in LANE_INPUTS else v
            for k, v in inputs.items()}
     return out, None if lane_shapes is None else lane_shapes[:, :lanes]
@@ -362,15 +363,16 @@ class Predictor:
 
         ck = load_checkpoint(path)
         cfg = ck.cfg
+        model: Any = ck.model  # SAML (its normalizer and num_noise)
         info = {"name": "saml", "version": ck.raw.get("code_version", "unknown"), "profile": cfg.profile,
                 "backend": "torch", "sha256": ck.sha256, "ablation": cfg.ablation,
                 "num_modes": cfg.num_modes, "num_categories": cfg.num_categories, "source": str(path),
-                "metric_normalization": {"mean": ck.model.normalizer.mean.tolist(),
-                                         "std": ck.model.normalizer.std.tolist()},
+                "metric_normalization": {"mean": model.normalizer.mean.tolist(),
+                                         "std": model.normalizer.std.tolist()},
                 "card": ck.raw.get("card") or {"data": ck.raw.get("data"),
                                                "metrics": ck.raw.get("metrics", {}).get("val")}}
-        noise = mc_noise_matrix(mc_samples or cfg.btp_mc_samples, ck.model.num_noise, MC_SEED)
-        return cls(TorchBackend(ck.model, noise), get_profile(cfg.profile), cfg.num_modes, info,
+        noise = mc_noise_matrix(mc_samples or cfg.btp_mc_samples, model.num_noise, MC_SEED)
+        return cls(TorchBackend(model, noise), get_profile(cfg.profile), cfg.num_modes, info,
                    LaneCache() if lane_cache else None)
 
     @classmethod
@@ -432,15 +434,15 @@ class Predictor:
         if not 1 <= k <= self.num_modes:
             raise ValueError(f"num_modes must be in 1..{self.num_modes}, got {k}")
         t0 = time.perf_counter()
-        cached = self.lane_cache is not None and not mc
+        cache = None if mc else self.lane_cache
         if not targets:
             return PreparedCall([], [], k, mc, None, 0.0)
-        segments, shapes = self.lane_cache.get(scene.lanes, self.profile, self.backend) if cached \
+        segments, shapes = cache.get(scene.lanes, self.profile, self.backend) if cache is not None \
             else (LaneSegments.of(scene.lanes, self.profile), None)
         history = scene_history(scene, self.profile)  # shared by every target of the scene
         samples = [build_sample(scene, tid, self.profile, segments=segments, history=history)
                    for tid in targets]
-        lane_shapes = self._gather_shapes(samples, shapes) if cached else None
+        lane_shapes = None if shapes is None else self._gather_shapes(samples, shapes)
         return PreparedCall(samples, list(targets), k, mc, lane_shapes, time.perf_counter() - t0)
 
     def run_prepared(self, calls: list[PreparedCall], timing: Timing | None = None
@@ -449,7 +451,7 @@ class Predictor:
         lane cache), split back per call. (Offline, 8 simulated highway frames in one ONNX
         forward took 1.3 ms per frame against 2.2 ms one by one; in the 2-core service,
         batching concurrent calls lost more to padding every scene to the largest and to
-        thread hand-offs than it saved, so the service runs calls one by one.)"""
+        thread hand-offs than it saved: the service batches only with ``--batch-wait-ms``.)"""
         rows = [s for c in calls for s in c.samples]
         if not rows:
             return [[] for _ in calls]
@@ -462,7 +464,8 @@ class Predictor:
         inputs, lane_shapes = trim_padding(batch_inputs(batch), np.concatenate(
             [c.lane_shapes for c in calls if c.samples]) if cached else None)
         t1 = time.perf_counter()
-        out = self.backend.run_cached(inputs, lane_shapes) if cached else self.backend.run(inputs, first.mc)
+        out = self.backend.run_cached(inputs, lane_shapes) if lane_shapes is not None \
+            else self.backend.run(inputs, first.mc)
         t2 = time.perf_counter()
         preds = self._to_world(batch, out, [t for c in calls for t in c.targets],
                                [c.num_modes for c in calls for _ in c.samples], first.mc)
@@ -490,7 +493,7 @@ class Predictor:
         t = np.arange(0, self.profile.history_seconds + 1e-9, self.profile.dt)
         scene = Scene("warmup", [AgentTrack("w", "vehicle", t, 10 * t, 0 * t),
                                  AgentTrack("n", "vehicle", t, 10 * t + 20, 0 * t + 3.5)],
-                      [Lane("l", [[-50.0, 0.0], [150.0, 0.0]])], ["w"], t_now=float(t[-1]))
+                      [Lane("l", np.array([[-50.0, 0.0], [150.0, 0.0]]))], ["w"], t_now=float(t[-1]))
         for _ in range(iterations):
             self.predict(scene, ["w"])
             self.predict(scene, ["w"], mc=True)
