@@ -128,10 +128,13 @@ def server_latency(before: MetricsSnapshot, after: MetricsSnapshot, transport: s
     inf = after.histogram("saml_inference_duration_seconds") - before.histogram("saml_inference_duration_seconds")
     post = (after.histogram("saml_postprocess_duration_seconds")
             - before.histogram("saml_postprocess_duration_seconds"))
+    batched = after.histogram("saml_batch_targets") - before.histogram("saml_batch_targets")
     def mean(h: HistogramData) -> float | None:
         return None if h.mean() is None else round(h.mean() * 1e3, 3)
 
     return {"server_count": req.count, "server_refused_count": every.count - req.count,
             "server_p50_ms": ms(req, 0.5), "server_p99_ms": ms(req, 0.99),
             "server_mean_ms": mean(req), "preprocess_mean_ms": mean(pre), "inference_mean_ms": mean(inf),
-            "inference_p99_ms": ms(inf, 0.99), "postprocess_mean_ms": mean(post)}
+            "inference_p99_ms": ms(inf, 0.99), "postprocess_mean_ms": mean(post),
+            # micro-batching on: the targets of the forward a call shared, averaged over the calls
+            "batch_targets_mean": None if batched.mean() is None else round(batched.mean(), 2)}

@@ -75,3 +75,12 @@ def test_server_latency_breaks_time_down_by_stage():
     assert out["preprocess_mean_ms"] == pytest.approx(2.0)
     assert out["inference_mean_ms"] == pytest.approx(8.0)
     assert out["postprocess_mean_ms"] == pytest.approx(1.0)
+    assert out["batch_targets_mean"] is None  # micro-batching off: nothing shared
+
+
+def test_server_latency_averages_the_targets_of_shared_forwards():
+    m = ServiceMetrics()
+    before = snapshot(m)
+    for shared in (4, 4, 8, 1):
+        m.batch_targets.observe(shared)
+    assert server_latency(before, snapshot(m), "rest", "/predict", "200")["batch_targets_mean"] == 4.25
