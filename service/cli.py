@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 SERVE_FLAGS: dict[str, str] = {
     "checkpoint": "checkpoint", "model": "model", "backend": "backend", "export_cache": "export_cache",
     "host": "host",
-    "http_port": "http_port", "grpc_port": "grpc_port", "workers": "workers", "batch_wait_ms": "batch_wait_ms", "batch_max_targets": "batch_max_targets",
+    "http_port": "http_port", "grpc_port": "grpc_port", "workers": "workers", "processes": "processes", "batch_wait_ms": "batch_wait_ms", "batch_max_targets": "batch_max_targets",
     "intra_op_threads": "intra_op_threads", "max_pending": "max_pending", "retry_after": "retry_after_s",
     "max_body_bytes": "max_body_bytes", "max_agents": "max_agents", "max_lanes": "max_lanes",
     "max_lane_points": "max_lane_points", "max_history_points": "max_history_points",
@@ -121,7 +121,11 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--http-port", type=int, help="default 8000; 0 picks a free port (logged)")
     sv.add_argument("--grpc-port", type=int, help="default 50051; 0 picks a free port (logged)")
     sv.add_argument("--workers", type=int, help="inference threads (default 1)")
-    sv.add_argument("--intra-op-threads", type=int, help="torch/ORT threads (default cores // workers)")
+    sv.add_argument("--processes", type=int,
+                    help="server processes sharing both ports (SO_REUSEPORT; a port 0 is chosen once "
+                         "for all), each with its own --workers; crashed ones are restarted and /metrics "
+                         "sums them (default 1)")
+    sv.add_argument("--intra-op-threads", type=int, help="torch/ORT threads (default cores // (workers x processes))")
     sv.add_argument("--batch-wait-ms", type=float,
                     help="micro-batching: calls reaching the forward within this many ms share it "
                          "(default 0: off; needs --workers >= 2)")
@@ -190,6 +194,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except Exception as e:  # noqa: BLE001 - the export's own message says what is wrong
         print(f"saml serve: error: cannot export {settings.model_path()}: {e}", file=sys.stderr)
         return 2
+    if settings.processes > 1:
+        from service.supervisor import run_processes
+
+        return run_processes(settings)
     from service.server import run
 
     return run(settings)

@@ -483,7 +483,8 @@ def server_options(settings) -> list[tuple[str, int]]:
     options = [
         ("grpc.max_receive_message_length", settings.max_body_bytes),
         ("grpc.max_send_message_length", 64 * 1024 * 1024),
-        ("grpc.so_reuseport", 0),  # a taken port must fail, not be shared
+        # a taken port must fail, not be shared, unless the processes of --processes share it
+        ("grpc.so_reuseport", 1 if settings.reuse_port else 0),
         ("grpc.max_concurrent_streams", settings.grpc_max_concurrent_streams),
         ("grpc.keepalive_time_ms", _ms(settings.grpc_keepalive_time_s)),
         ("grpc.keepalive_timeout_ms", _ms(settings.grpc_keepalive_timeout_s)),

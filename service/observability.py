@@ -1,5 +1,11 @@
 """Prometheus metrics of the service, one ``CollectorRegistry`` per app instance.
 
+Under ``saml serve --processes N`` each process writes its values to the shared folder named by
+``PROMETHEUS_MULTIPROC_DIR`` (prometheus_client's multiprocess mode), and any process's
+``/metrics`` answers the sum over all of them: counters and histograms add up, the in-flight
+gauges sum the live processes, ``saml_model_ready`` is the lowest of the live processes (1 only
+when every one is ready).
+
 Every series is named ``saml_*``. Label values come from small fixed sets (transport, endpoint,
 status or code, backend, tail category); they never carry agent, scene or stream ids.
 
@@ -9,12 +15,13 @@ per-scene figure), so ``histogram_quantile`` and budget-miss ratios are exact th
 
 from __future__ import annotations
 
+import os
 import time
 from contextlib import contextmanager
 from typing import Iterator
 
 from prometheus_client import (CONTENT_TYPE_LATEST, CollectorRegistry, Counter, Gauge, Histogram, Info,
-                               disable_created_metrics, generate_latest)
+                               disable_created_metrics, generate_latest, multiprocess)
 
 __all__ = ["CONTENT_TYPE_LATEST", "LATENCY_BUCKETS", "PREDICTION_ENDPOINTS", "ServiceMetrics", "Stopwatch"]
 
@@ -98,10 +105,12 @@ class ServiceMetrics:
             "saml_postprocess_duration_seconds", "Outputs back to the world frame per predictor call.",
             ["backend"], buckets=LATENCY_BUCKETS, registry=r)
         self.in_flight = Gauge("saml_requests_in_flight", "Requests being served.", ["transport"],
-                               registry=r)
-        self.active_streams = Gauge("saml_active_streams", "Open StreamPredict streams.", registry=r)
+                               registry=r, multiprocess_mode="livesum")
+        self.active_streams = Gauge("saml_active_streams", "Open StreamPredict streams.", registry=r,
+                                    multiprocess_mode="livesum")
         self.stream_agents = Gauge("saml_stream_tracked_agents",
-                                   "Agents tracked by all open streams together.", registry=r)
+                                   "Agents tracked by all open streams together.", registry=r,
+                                   multiprocess_mode="livesum")
         self.frames = Counter("saml_stream_frames", "Stream frames processed, by outcome.",
                               ["outcome"], registry=r)
         self.errors = Counter("saml_errors", "Failed requests and frames, by status code.",
@@ -120,7 +129,7 @@ class ServiceMetrics:
                                      "Requests slower than the latency budget.",
                                      ["transport", "endpoint"], registry=r)
         self.budget = Gauge("saml_latency_budget_seconds", "The configured latency budget.",
-                            registry=r)
+                            registry=r, multiprocess_mode="max")
         self.budget.set(latency_budget_s)
         self.tail_index = Histogram("saml_tail_index", "Predicted Tail Index per target.",
                                     buckets=TAIL_INDEX_BUCKETS, registry=r)
@@ -136,7 +145,7 @@ class ServiceMetrics:
                                        "Stream targets not forecast, by reason.", ["reason"], registry=r)
         self.model_info = Info("saml_model", "The served model.", registry=r)
         self.model_ready = Gauge("saml_model_ready", "1 once the model is loaded and warmed up.",
-                                 registry=r)
+                                 registry=r, multiprocess_mode="livemin")
         for transport in TRANSPORTS:
             self.in_flight.labels(transport)
             self.client_disconnects.labels(transport)
@@ -199,8 +208,14 @@ class ServiceMetrics:
         self.postprocess_latency.labels(backend).observe(postprocess)
 
     def exposition(self) -> bytes:
-        """The registry in the Prometheus text format."""
-        return generate_latest(self.registry)
+        """The registry in the Prometheus text format (in multiprocess mode: the sum over the
+        processes, and this process's ``saml_model_info``, the same in all)."""
+        folder = os.environ.get("PROMETHEUS_MULTIPROC_DIR")
+        if not folder:
+            return generate_latest(self.registry)
+        everyone = CollectorRegistry()
+        multiprocess.MultiProcessCollector(everyone, folder)
+        return generate_latest(everyone) + generate_latest(self.registry.restricted_registry(["saml_model_info"]))
 
 
 class Stopwatch:

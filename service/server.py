@@ -47,11 +47,14 @@ class _EmbeddedUvicorn(uvicorn.Server):
         yield
 
 
-def bind_socket(host: str, port: int) -> socket.socket:
-    """A listening TCP socket on ``host:port`` (0: any free port)."""
+def bind_socket(host: str, port: int, reuse_port: bool = False) -> socket.socket:
+    """A listening TCP socket on ``host:port`` (0: any free port); with ``reuse_port`` other
+    processes may listen on the same port and the kernel spreads the connections over them."""
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    if reuse_port:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
     # accepted sockets inherit it: a response written in two parts is not held back by Nagle
     sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
     try:
@@ -90,6 +93,7 @@ class ServiceRuntime:
         self._stop: asyncio.Event | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self.bound = threading.Event()  # both ports bound (set from the serving loop)
+        self._warmed = False
 
     # ---- lifecycle --------------------------------------------------------------------------
     async def start(self) -> None:
@@ -99,7 +103,7 @@ class ServiceRuntime:
             OSError: a port cannot be bound (nothing is left running).
         """
         s = self.settings
-        sock = bind_socket(s.host, s.http_port)
+        sock = bind_socket(s.host, s.http_port, s.reuse_port)
         self.http_port = sock.getsockname()[1]
         from service.grpc_server import GrpcService  # imported after ensure_generated()
 
@@ -128,13 +132,15 @@ class ServiceRuntime:
         log.info("listening http=%s:%d grpc=%s:%d", s.host, self.http_port, s.host, self.grpc_port)
 
     async def warmup(self) -> None:
-        """Warm the model up in the inference pool, then report SERVING."""
+        """Warm the model up in the inference pool (once), then report SERVING if bound."""
         dp = self.dataplane
         if dp.predictor is None:
             log.error("not ready: %s", dp.not_ready_reason())
             return
         try:
-            await dp.submit(dp.warmup, deadline=False)  # a slow first forward is no request's deadline
+            if not self._warmed:  # a slow first forward is no request's deadline
+                await dp.submit(dp.warmup, deadline=False)
+                self._warmed = True
         except ModelLoadError as e:
             log.error("%s", e)
             if self.settings.on_model_error == "exit":
@@ -174,6 +180,10 @@ class ServiceRuntime:
         if install_signal_handlers:
             for sig in (signal.SIGTERM, signal.SIGINT):
                 self._loop.add_signal_handler(sig, self.request_stop)
+        if self.settings.reuse_port:
+            # a process sharing its ports (--processes) takes connections only once warm, so a
+            # restarted one does not answer 503 in its siblings' place
+            await self.warmup()
         await self.start()
         warm = asyncio.create_task(self.warmup())
         await self._stop.wait()

@@ -55,8 +55,12 @@ class ServiceSettings(BaseSettings):
 
     # --- CPU work ----------------------------------------------------------------------------
     workers: int = Field(1, ge=1, le=64, description="inference threads (the bounded executor)")
+    processes: int = Field(1, ge=1, le=64, description="server processes sharing the two ports (SO_REUSEPORT), "
+                           "each with its own workers; /metrics sums them")
+    reuse_port: bool = Field(False, description="bind both ports with SO_REUSEPORT (set in the processes of "
+                             "processes > 1)")
     intra_op_threads: int | None = Field(None, ge=1, le=256,
-                                         description="torch/ORT intra-op threads; default cores // workers")
+                                         description="torch/ORT intra-op threads; default cores // (workers x processes)")
     max_pending: int = Field(64, ge=1, description="queued + running predictions before 503 / RESOURCE_EXHAUSTED")
     batch_wait_ms: float = Field(0.0, ge=0, le=50, description="micro-batching: calls reaching the forward "
                                  "within this many ms of each other share one (0: off; needs workers >= 2; "
@@ -225,4 +229,4 @@ class ServiceSettings(BaseSettings):
     def resolved_intra_op_threads(self) -> int:
         if self.intra_op_threads is not None:
             return self.intra_op_threads
-        return max(1, (os.cpu_count() or 1) // self.workers)
+        return max(1, (os.cpu_count() or 1) // (self.workers * self.processes))

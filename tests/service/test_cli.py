@@ -65,7 +65,7 @@ def test_stream_backlog_unset_answers_every_frame_and_bad_values_exit_2(monkeypa
 
 # settings read from the environment only (no flag); a new field must get a flag or be listed here
 ENV_ONLY = {"max_id_length", "stream_history_slack_s", "stream_max_points_per_agent", "tail_thresholds",
-            "tail_events_max_request_bytes"}
+            "tail_events_max_request_bytes", "reuse_port"}
 
 
 def test_serve_flags_map_parser_dests_to_settings_fields():
