@@ -212,9 +212,14 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def cmd_bench_model(args: argparse.Namespace) -> int:
     from model.export.bench import run_bench
+    from model.inference.device import DeviceUnavailable
 
-    run_bench(args.checkpoint, args.json, runs=args.runs, warmup=args.warmup, threads=args.threads,
-              scene=args.scene, export_dir=args.export_dir)
+    try:
+        run_bench(args.checkpoint, args.json, runs=args.runs, warmup=args.warmup, threads=args.threads,
+                  scene=args.scene, export_dir=args.export_dir, device=args.device)
+    except DeviceUnavailable as e:
+        print(f"saml bench model: error: {e}", file=sys.stderr)
+        return 2
     return 0
 
 
@@ -228,6 +233,9 @@ def add_bench_commands(sub: argparse._SubParsersAction) -> argparse._SubParsersA
     bm.add_argument("--warmup", type=int, default=30)
     bm.add_argument("--threads", type=int, default=1, help="intra-op threads per backend (default 1)")
     bm.add_argument("--scene", help="SOURCE:PATH of shards: benchmark its densest test window instead")
+    bm.add_argument("--device", choices=["cpu", "cuda"], default="cpu",
+                    help="cuda: ONNX Runtime's CUDA provider (TensorRT's where installed), TorchScript and "
+                         "eager PyTorch on the GPU (default cpu)")
     bm.add_argument("--export-dir", help="keep the exported files here and reuse them while the checkpoint "
                                          "and the code commit are the same")
     bm.set_defaults(func=cmd_bench_model)

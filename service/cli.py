@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 SERVE_FLAGS: dict[str, str] = {
     "checkpoint": "checkpoint", "model": "model", "backend": "backend", "export_cache": "export_cache",
     "host": "host",
-    "http_port": "http_port", "grpc_port": "grpc_port", "workers": "workers", "processes": "processes", "batch_wait_ms": "batch_wait_ms", "batch_max_targets": "batch_max_targets",
+    "http_port": "http_port", "grpc_port": "grpc_port", "workers": "workers", "processes": "processes", "device": "device", "batch_wait_ms": "batch_wait_ms", "batch_max_targets": "batch_max_targets",
     "intra_op_threads": "intra_op_threads", "max_pending": "max_pending", "retry_after": "retry_after_s",
     "max_body_bytes": "max_body_bytes", "max_agents": "max_agents", "max_lanes": "max_lanes",
     "max_lane_points": "max_lane_points", "max_history_points": "max_history_points",
@@ -121,6 +121,9 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--http-port", type=int, help="default 8000; 0 picks a free port (logged)")
     sv.add_argument("--grpc-port", type=int, help="default 50051; 0 picks a free port (logged)")
     sv.add_argument("--workers", type=int, help="inference threads (default 1)")
+    sv.add_argument("--device", choices=["cpu", "cuda"],
+                    help="where the model runs (default cpu); cuda: ONNX Runtime's CUDA provider, TensorRT's "
+                         "where installed, or TorchScript / eager PyTorch on the GPU")
     sv.add_argument("--processes", type=int,
                     help="server processes sharing both ports (SO_REUSEPORT; a port 0 is chosen once "
                          "for all), each with its own --workers; crashed ones are restarted and /metrics "

@@ -487,7 +487,8 @@ class DataPlane:
                 raise ModelLoadError(f"model file not found: {path}")
             backend = self.settings.resolved_backend()
             ort = OrtOptions(intra_op_threads=self.settings.resolved_intra_op_threads()) if backend == "onnx" else None
-            predictor = load_predictor(path, backend, self.settings.mc_samples, ort_options=ort)
+            predictor = load_predictor(path, backend, self.settings.mc_samples, ort_options=ort,
+                                       device=self.settings.device)
         except ModelLoadError as e:
             self.load_error = str(e)
             raise

@@ -55,6 +55,8 @@ class ServiceSettings(BaseSettings):
 
     # --- CPU work ----------------------------------------------------------------------------
     workers: int = Field(1, ge=1, le=64, description="inference threads (the bounded executor)")
+    device: Literal["cpu", "cuda"] = Field("cpu", description="where the model runs: cuda is ONNX Runtime's "
+                                           "CUDA provider (TensorRT's where installed) or torch on the GPU")
     processes: int = Field(1, ge=1, le=64, description="server processes sharing the two ports (SO_REUSEPORT), "
                            "each with its own workers; /metrics sums them")
     reuse_port: bool = Field(False, description="bind both ports with SO_REUSEPORT (set in the processes of "

@@ -92,7 +92,8 @@ def onnx_node_counts(path: str) -> dict[str, int]:
     return counts
 
 
-def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_spec: str | None) -> dict[str, Any]:
+def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_spec: str | None,
+           device: str = "cpu") -> dict[str, Any]:
     """Measure one backend in this process (called in a subprocess)."""
     import torch
 
@@ -100,7 +101,7 @@ def worker(backend: str, path: str, runs: int, warmup: int, threads: int, scene_
     from model.inference.predictor import OrtOptions, batch_inputs, load_predictor, trim_padding
     from model.transforms import LaneSegments, build_sample, collate
 
-    p = load_predictor(path, backend, ort_options=OrtOptions(intra_op_threads=threads))
+    p = load_predictor(path, backend, ort_options=OrtOptions(intra_op_threads=threads), device=device)
     scene = typical_scene(p.profile) if scene_spec is None else _sim_scene(scene_spec, p.profile)
     target = scene.target_ids[0]
     seg = LaneSegments.of(scene.lanes, p.profile)
@@ -160,8 +161,19 @@ def _export_is_current(path: str, checkpoint: str) -> bool:
 
 def run_bench(checkpoint: str, out_json: str | None = None, runs: int = 200, warmup: int = 30,
               threads: int = 1, scene: str | None = None, export_dir: str | None = None,
-              backends: tuple[str, ...] = ("onnx", "torchscript", "torch")) -> dict[str, Any]:
+              backends: tuple[str, ...] = ("onnx", "torchscript", "torch"), device: str = "cpu") -> dict[str, Any]:
+    """Export ``checkpoint`` and time each backend in a process of its own on ``device``.
+
+    Raises:
+        DeviceUnavailable: ``device`` is cuda and a backend asked for cannot run there.
+    """
     from model.export.exporter import export
+    from model.inference.device import onnx_providers, torch_device
+
+    if "onnx" in backends:
+        onnx_providers(device)
+    if {"torch", "torchscript"} & set(backends):
+        torch_device(device)
 
     tmp = Path(export_dir or tempfile.mkdtemp(prefix="saml-bench-"))
     paths = {"torch": checkpoint}
@@ -173,7 +185,7 @@ def run_bench(checkpoint: str, out_json: str | None = None, runs: int = 200, war
     results = {}
     for b in backends:
         cmd = [sys.executable, "-m", "model.export.bench", "--worker", b, "--model", paths[b],
-               "--runs", str(runs), "--warmup", str(warmup), "--threads", str(threads)]
+               "--runs", str(runs), "--warmup", str(warmup), "--threads", str(threads), "--device", device]
         if scene:
             cmd += ["--scene", scene]
         env = {**os.environ, "OMP_NUM_THREADS": str(threads)}
@@ -192,7 +204,7 @@ def run_bench(checkpoint: str, out_json: str | None = None, runs: int = 200, war
         "threads": {b: r["threads"] for b, r in results.items()},
         **({"onnx_nodes": results["onnx"]["onnx_nodes"]} if "onnx" in results else {}),
         "scene": {**next(iter(results.values()))["scene"], "source": scene or "typical (SPEC §6)"},
-        "runs": runs, "warmup": warmup, "checkpoint": checkpoint,
+        "runs": runs, "warmup": warmup, "checkpoint": checkpoint, "device": device,
     }
     print(format_report(report))
     if out_json:
@@ -233,8 +245,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--warmup", type=int, default=30)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--scene")
+    ap.add_argument("--device", default="cpu")
     a = ap.parse_args(argv)
-    print(json.dumps(worker(a.worker, a.model, a.runs, a.warmup, a.threads, a.scene)))
+    print(json.dumps(worker(a.worker, a.model, a.runs, a.warmup, a.threads, a.scene, a.device)))
     return 0
 
 

@@ -25,6 +25,7 @@ from typing import Any, Protocol
 import numpy as np
 import torch
 
+from model.inference.device import check_device, onnx_providers, torch_device
 from model.config import Profile, get_profile
 from model.saml.tail_metrics import METRIC_NAMES
 from model.scene import Batch, Lane, Scene
@@ -110,58 +111,62 @@ def mc_noise_matrix(samples: int, num_noise: int, seed: int) -> np.ndarray:
 
 
 class TorchBackend:
-    """Eager PyTorch on a loaded checkpoint."""
+    """Eager PyTorch on a loaded checkpoint, on the CPU or a CUDA device (``model.inference.device``)."""
 
     name = "torch"
 
-    def __init__(self, net: torch.nn.Module, mc_noise: np.ndarray) -> None:
+    def __init__(self, net: torch.nn.Module, mc_noise: np.ndarray, device: str = "cpu") -> None:
+        self.device = torch_device(device)
         # SAML or its TorchScript module; both expose forward_tensors(_cached) and lane_shapes
-        self.net: Any = net.eval()
-        self.mc_noise = torch.from_numpy(mc_noise)
+        self.net: Any = net.eval().to(self.device)
+        self.mc_noise = self._on(mc_noise)
+
+    def _on(self, array: np.ndarray) -> torch.Tensor:
+        return torch.from_numpy(array).to(self.device)
+
+    def _t(self, inputs: dict[str, np.ndarray]) -> list[torch.Tensor]:
+        return [self._on(inputs[k]) for k in INPUT_NAMES]
 
     @staticmethod
-    def _t(inputs: dict[str, np.ndarray]) -> list[torch.Tensor]:
-        return [torch.from_numpy(inputs[k]) for k in INPUT_NAMES]
+    def _out(out) -> dict[str, np.ndarray]:
+        return {k: v.cpu().numpy() for k, v in zip(OUTPUT_NAMES, out)}
 
     @torch.inference_mode()
     def run(self, inputs: dict[str, np.ndarray], mc: bool) -> dict[str, np.ndarray]:
-        out = self.net.forward_tensors(*self._t(inputs), self.mc_noise if mc else None)
-        return {k: v.numpy() for k, v in zip(OUTPUT_NAMES, out)}
+        return self._out(self.net.forward_tensors(*self._t(inputs), self.mc_noise if mc else None))
 
     @torch.inference_mode()
     def lane_shapes(self, lanes: np.ndarray, lane_mask: np.ndarray) -> np.ndarray:
-        return self.net.lane_shapes(torch.from_numpy(lanes), torch.from_numpy(lane_mask)).numpy()
+        return self.net.lane_shapes(self._on(lanes), self._on(lane_mask)).cpu().numpy()
 
     @torch.inference_mode()
     def run_cached(self, inputs: dict[str, np.ndarray], lane_shapes: np.ndarray) -> dict[str, np.ndarray]:
-        out = self.net.forward_tensors_cached(*self._t(inputs), torch.from_numpy(lane_shapes))
-        return {k: v.numpy() for k, v in zip(OUTPUT_NAMES, out)}
+        return self._out(self.net.forward_tensors_cached(*self._t(inputs), self._on(lane_shapes)))
 
 
 class TorchScriptBackend(TorchBackend):
     """A ``saml export --format torchscript`` file (methods forward, forward_mc, lane_shapes,
-    forward_cached)."""
+    forward_cached), on the CPU or a CUDA device."""
 
     name = "torchscript"
 
-    def __init__(self, path: Path, mc_noise: np.ndarray) -> None:
-        self.module = torch.jit.load(str(path), map_location="cpu").eval()
-        self.mc_noise = torch.from_numpy(mc_noise)
+    def __init__(self, path: Path, mc_noise: np.ndarray, device: str = "cpu") -> None:
+        self.device = torch_device(device)
+        self.module = torch.jit.load(str(path), map_location=self.device).eval()
+        self.mc_noise = self._on(mc_noise)
 
     @torch.inference_mode()
     def run(self, inputs: dict[str, np.ndarray], mc: bool) -> dict[str, np.ndarray]:
         t = self._t(inputs)
-        out = self.module.forward_mc(*t, self.mc_noise) if mc else self.module(*t)
-        return {k: v.numpy() for k, v in zip(OUTPUT_NAMES, out)}
+        return self._out(self.module.forward_mc(*t, self.mc_noise) if mc else self.module(*t))
 
     @torch.inference_mode()
     def lane_shapes(self, lanes: np.ndarray, lane_mask: np.ndarray) -> np.ndarray:
-        return self.module.lane_shapes(torch.from_numpy(lanes), torch.from_numpy(lane_mask)).numpy()
+        return self.module.lane_shapes(self._on(lanes), self._on(lane_mask)).cpu().numpy()
 
     @torch.inference_mode()
     def run_cached(self, inputs: dict[str, np.ndarray], lane_shapes: np.ndarray) -> dict[str, np.ndarray]:
-        out = self.module.forward_cached(*self._t(inputs), torch.from_numpy(lane_shapes))
-        return {k: v.numpy() for k, v in zip(OUTPUT_NAMES, out)}
+        return self._out(self.module.forward_cached(*self._t(inputs), self._on(lane_shapes)))
 
 
 @dataclass
@@ -175,12 +180,16 @@ class OrtOptions:
 
 
 class OnnxBackend:
-    """The ONNX files of ``saml export --format onnx`` on ONNX Runtime's CPU provider."""
+    """The ONNX files of ``saml export --format onnx`` on ONNX Runtime: its CPU provider, or with
+    ``device="cuda"`` its CUDA provider (TensorRT's first where installed)."""
 
     name = "onnx"
 
-    def __init__(self, files: dict[str, Path], mc_noise: np.ndarray, options: OrtOptions | None = None) -> None:
+    def __init__(self, files: dict[str, Path], mc_noise: np.ndarray, options: OrtOptions | None = None,
+                 device: str = "cpu") -> None:
         import onnxruntime as ort
+
+        providers = onnx_providers(device)
 
         o = options or OrtOptions()
         so = ort.SessionOptions()
@@ -193,7 +202,7 @@ class OnnxBackend:
             "basic": ort.GraphOptimizationLevel.ORT_ENABLE_BASIC,
             "disabled": ort.GraphOptimizationLevel.ORT_DISABLE_ALL}[o.optimization]
         so.add_session_config_entry("session.intra_op.allow_spinning", "1" if o.allow_spinning else "0")
-        self.sessions = {role: ort.InferenceSession(str(p), so, providers=["CPUExecutionProvider"])
+        self.sessions = {role: ort.InferenceSession(str(p), so, providers=providers)
                          for role, p in files.items()}
         # the exporter drops inputs a graph never reads (e.g. lanes in the no_iae ablation)
         self.input_names = {role: {i.name for i in sess.get_inputs()} for role, sess in self.sessions.items()}
@@ -356,7 +365,7 @@ class Predictor:
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, mc_samples: int | None = None,
-                        lane_cache: bool = True) -> "Predictor":
+                        lane_cache: bool = True, device: str = "cpu") -> "Predictor":
         """A predictor on a training checkpoint (eager PyTorch backend)."""
         from model.inference.manifest import MC_SEED
         from model.inference.checkpoint import load_checkpoint
@@ -372,12 +381,13 @@ class Predictor:
                 "card": ck.raw.get("card") or {"data": ck.raw.get("data"),
                                                "metrics": ck.raw.get("metrics", {}).get("val")}}
         noise = mc_noise_matrix(mc_samples or cfg.btp_mc_samples, model.num_noise, MC_SEED)
-        return cls(TorchBackend(model, noise), get_profile(cfg.profile), cfg.num_modes, info,
+        return cls(TorchBackend(model, noise, device), get_profile(cfg.profile), cfg.num_modes, info,
                    LaneCache() if lane_cache else None)
 
     @classmethod
     def from_export(cls, path: str | Path, backend: str, mc_samples: int | None = None,
-                    lane_cache: bool = True, ort_options: OrtOptions | None = None) -> "Predictor":
+                    lane_cache: bool = True, ort_options: OrtOptions | None = None,
+                    device: str = "cpu") -> "Predictor":
         """A predictor on a ``saml export`` file (``.onnx`` or TorchScript ``.ts``)."""
         from model.inference.manifest import ExportError, read_manifest
 
@@ -388,9 +398,9 @@ class Predictor:
         noise = mc_noise_matrix(mc_samples or m["mc_samples"], m["num_noise"], m["mc_seed"])
         if backend == "onnx":
             impl: Backend = OnnxBackend({r: path.parent / f["file"] for r, f in m["files"].items()},
-                                        noise, ort_options)
+                                        noise, ort_options, device)
         else:
-            impl = TorchScriptBackend(path, noise)
+            impl = TorchScriptBackend(path, noise, device)
         info = {"name": m["name"], "version": m["version"], "profile": m["profile"]["name"],
                 "backend": backend, "sha256": m["source_checkpoint"]["weights_sha256"],
                 "ablation": m["config"]["ablation"], "num_modes": m["num_modes"],
@@ -533,9 +543,16 @@ def eligible_targets(scene: Scene, profile: Profile) -> list[str]:
 
 
 def load_predictor(path: str | Path, backend: str | None = None, mc_samples: int | None = None,
-                   lane_cache: bool = True, ort_options: OrtOptions | None = None) -> Predictor:
+                   lane_cache: bool = True, ort_options: OrtOptions | None = None,
+                   device: str = "cpu") -> Predictor:
     """A predictor on a checkpoint (``.pt``: torch backend) or an exported model (``.onnx``:
-    onnx, ``.ts``: torchscript). ``backend`` defaults to the file's kind and must match it."""
+    onnx, ``.ts``: torchscript) on ``device`` (cpu or cuda). ``backend`` defaults to the file's
+    kind and must match it.
+
+    Raises:
+        ValueError: an unknown suffix, backend or device; DeviceUnavailable: cuda is not here.
+    """
+    check_device(device)
     path = Path(path)
     kind = {".pt": "torch", ".onnx": "onnx", ".ts": "torchscript"}.get(path.suffix)
     if kind is None:
@@ -547,5 +564,5 @@ def load_predictor(path: str | Path, backend: str | None = None, mc_samples: int
         raise ValueError(f"{path} runs on the {kind} backend, not {backend}"
                          + (" (export it first: saml export --format onnx|torchscript)" if kind == "torch" else ""))
     if kind == "torch":
-        return Predictor.from_checkpoint(path, mc_samples, lane_cache)
-    return Predictor.from_export(path, backend, mc_samples, lane_cache, ort_options)
+        return Predictor.from_checkpoint(path, mc_samples, lane_cache, device)
+    return Predictor.from_export(path, backend, mc_samples, lane_cache, ort_options, device)
