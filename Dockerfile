@@ -15,13 +15,15 @@ WORKDIR /app
 # never resolves it to a multi-GB CUDA build.
 RUN pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu
 
+COPY requirements/serve.lock ./requirements/
+RUN pip install --require-hashes --no-deps -r requirements/serve.lock
 COPY pyproject.toml README.md ./
 COPY model ./model
 COPY service ./service
 COPY proto ./proto
 # The gRPC code in service/_proto is generated from proto/ and checked in; the server only
 # regenerates it (with grpcio-tools, a dev dependency) when it is stale.
-RUN pip install '.[serve]' && python -m service.codegen --check
+RUN pip install --no-deps '.[serve]' && pip check && python -m service.codegen --check
 
 RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin saml \
  && mkdir -p /models && chown saml:saml /models

@@ -1,25 +1,44 @@
 # One command sets everything up and runs the main job (`make run`); one sets up and runs the
-# tests (`make test`). Both create .venv, install torch==2.13.0 (CPU) first, then the project.
+# tests (`make test`). Both create .venv, install torch==2.13.0 (CPU) first, then every other
+# dependency at the versions and hashes of requirements/dev.lock (`make lock` rewrites it from
+# pyproject.toml), then the project itself.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
-STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | sha1sum | cut -c1-10)
+STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml requirements/dev.lock | sha1sum | cut -c1-10)
 DATA   ?= data/sim-highway
 MODEL  ?= models/highway/model.pt
 HTTP_PORT ?= 8000
 GRPC_PORT ?= 50051
 
-.PHONY: setup run serve test clean checkpoint-highway checkpoint-highway-us101 checkpoint-urban checkpoint-urban-lankershim checkpoint-highway-ngsim experiment-ngsim
+.PHONY: setup lock run serve test clean checkpoint-highway checkpoint-highway-us101 checkpoint-urban checkpoint-urban-lankershim checkpoint-highway-ngsim experiment-ngsim
 
 setup: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml requirements/dev.lock
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q torch==2.13.0
-	$(BIN)/python -m pip install -q -e '.[train,sim,dev]'
+	$(BIN)/python -m pip install -q --require-hashes --no-deps -r requirements/dev.lock
+	$(BIN)/python -m pip install -q --no-deps -e .
+	$(BIN)/python -m pip check
 	rm -f $(VENV)/.installed-*
 	touch $@
+
+# The locks: every dependency but torch (installed first, from the CPU wheel) pinned with its
+# hashes; serve.lock is the container's (the core dependencies), dev.lock the checkout's.
+# torch resolves to the CPU wheel (its dependencies, not CUDA's, go in the locks): from the
+# local wheel folder where there is one, else from PyTorch's CPU index.
+TORCH_WHEELS ?= /opt/wheels
+TORCH_SOURCE = $(if $(wildcard $(TORCH_WHEELS)),--find-links $(TORCH_WHEELS),\
+  --extra-index-url https://download.pytorch.org/whl/cpu --index-strategy unsafe-best-match)
+LOCK_ARGS = --generate-hashes --no-emit-package torch --python-version 3.11 \
+  --python-platform x86_64-manylinux_2_28 $(TORCH_SOURCE) --no-header
+lock:
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q uv==0.13.8
+	$(BIN)/uv pip compile pyproject.toml --extra serve $(LOCK_ARGS) -o requirements/serve.lock
+	$(BIN)/uv pip compile pyproject.toml --extra train --extra sim --extra dev $(LOCK_ARGS) -o requirements/dev.lock
 
 # The main job on the built-in default: simulate a small SUMO highway data set and print its
 # card and statistics, export the shipped highway checkpoint to ONNX and serve it.

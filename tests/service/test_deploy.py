@@ -94,7 +94,10 @@ def test_dockerfile_is_complete():
     assert "FROM python:3.11-slim" in text
     assert "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu" in text
     runs = [line for line in text.splitlines() if line.startswith("RUN ")]
-    assert runs[0].startswith("RUN pip install torch==2.13.0") and any("pip install '.[serve]'" in r for r in runs[1:])
+    assert runs[0].startswith("RUN pip install torch==2.13.0")
+    # then the serving dependencies at their locked versions and hashes, then the project alone
+    assert runs[1] == "RUN pip install --require-hashes --no-deps -r requirements/serve.lock"
+    assert any("pip install --no-deps '.[serve]' && pip check" in r for r in runs[2:])
     assert re.search(r"^USER saml$", text, re.M) and "HEALTHCHECK" in text and "/readyz" in text
     assert re.search(r"^EXPOSE 8000 50051$", text, re.M)
 
