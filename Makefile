@@ -118,7 +118,7 @@ checkpoint-urban-lankershim: setup
 # on the unseen groups 15-20.
 NGSIM_ALL  = commonroad:$(NGSIM_DIR)?train=1-20&val=13,14&test=15-20
 NGSIM_1_14 = commonroad:$(NGSIM_DIR)?train=1-14&val=13,14&test=15-20
-NGSIM_TUNE = --profile highway --init-from models/highway/model.pt --epochs 15 --batch-size 32 \
+NGSIM_TUNE = --profile highway --init-from models/highway/model.pt --epochs 60 --batch-size 32 \
 	--refit-mode-head 30 --seed 0 --quiet
 checkpoint-highway-ngsim: setup
 	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_1_14)' $(NGSIM_TUNE) --out runs/highway-ngsim-1-14 $(RESUME)
