@@ -33,7 +33,7 @@ TORCH_WHEELS ?= /opt/wheels
 TORCH_SOURCE = $(if $(wildcard $(TORCH_WHEELS)),--find-links $(TORCH_WHEELS),\
   --extra-index-url https://download.pytorch.org/whl/cpu --index-strategy unsafe-best-match)
 LOCK_ARGS = --generate-hashes --no-emit-package torch --python-version 3.11 \
-  --python-platform x86_64-manylinux_2_28 $(TORCH_SOURCE) --no-header
+  --python-platform x86_64-manylinux_2_28 $(TORCH_SOURCE) --no-header --quiet
 lock:
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q uv==0.13.8
