@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Callable
 
 from model.config import PROFILES, get_profile
+from model.inference.device import DEVICES
 
 Command = Callable[[argparse.Namespace], int]
 
@@ -233,7 +234,7 @@ def add_bench_commands(sub: argparse._SubParsersAction) -> argparse._SubParsersA
     bm.add_argument("--warmup", type=int, default=30)
     bm.add_argument("--threads", type=int, default=1, help="intra-op threads per backend (default 1)")
     bm.add_argument("--scene", help="SOURCE:PATH of shards: benchmark its densest test window instead")
-    bm.add_argument("--device", choices=["cpu", "cuda"], default="cpu",
+    bm.add_argument("--device", choices=DEVICES, default="cpu",
                     help="cuda: ONNX Runtime's CUDA provider (TensorRT's where installed), TorchScript and "
                          "eager PyTorch on the GPU (default cpu)")
     bm.add_argument("--export-dir", help="keep the exported files here and reuse them while the checkpoint "

@@ -22,6 +22,7 @@ from pydantic import ValidationError
 
 from model.cli import build_parser as build_model_parser
 from model.cli import run as run_cli
+from model.inference.device import DEVICES
 from model.inference.predictor import BACKENDS
 
 if TYPE_CHECKING:
@@ -121,7 +122,7 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--http-port", type=int, help="default 8000; 0 picks a free port (logged)")
     sv.add_argument("--grpc-port", type=int, help="default 50051; 0 picks a free port (logged)")
     sv.add_argument("--workers", type=int, help="inference threads (default 1)")
-    sv.add_argument("--device", choices=["cpu", "cuda"],
+    sv.add_argument("--device", choices=DEVICES,
                     help="where the model runs (default cpu); cuda: ONNX Runtime's CUDA provider, TensorRT's "
                          "where installed, or TorchScript / eager PyTorch on the GPU")
     sv.add_argument("--processes", type=int,

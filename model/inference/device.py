@@ -8,9 +8,12 @@ that is not there is an error that says what is missing, never a silent fall bac
 
 from __future__ import annotations
 
-import torch
+from typing import TYPE_CHECKING
 
-DEVICES = ("cpu", "cuda")
+if TYPE_CHECKING:
+    import torch
+
+DEVICES = ("cpu", "cuda")  # torch is imported only when a device is resolved: the CLIs read this
 
 
 class DeviceUnavailable(RuntimeError):
@@ -28,6 +31,8 @@ def torch_device(device: str) -> torch.device:
     Raises:
         DeviceUnavailable: ``cuda`` without a CUDA build of torch or without a visible GPU.
     """
+    import torch
+
     check_device(device)
     if device == "cuda" and not torch.cuda.is_available():
         build = torch.version.cuda or "none (a CPU-only build)"

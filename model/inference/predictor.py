@@ -117,7 +117,7 @@ class TorchBackend:
 
     def __init__(self, net: torch.nn.Module, mc_noise: np.ndarray, device: str = "cpu") -> None:
         self.device = torch_device(device)
-        # SAML or its TorchScript module; both expose forward_tensors(_cached) and lane_shapes
+        # SAML: forward_tensors(_cached) and lane_shapes are its own methods, not nn.Module's
         self.net: Any = net.eval().to(self.device)
         self.mc_noise = self._on(mc_noise)
 
