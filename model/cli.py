@@ -158,7 +158,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     tc = TrainConfig(data=args.data, profile=args.profile, out=args.out, epochs=args.epochs,
                      batch_size=args.batch_size, seed=args.seed, ablation=args.ablation,
                      max_steps=args.max_steps, max_minutes=args.max_minutes,
-                     max_train_samples=args.max_train_samples, init_from=args.init_from,
+                     max_train_samples=args.max_train_samples, train_stride_s=args.stride,
+                     init_from=args.init_from,
                      resume=args.resume, progress=not args.quiet, model_overrides=overrides,
                      eval_every_samples=args.eval_every_samples,
                      refit_mode_head_epochs=args.refit_mode_head)
@@ -259,6 +260,9 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--max-steps", type=int, help="stop after this many optimiser steps")
     tr.add_argument("--max-minutes", type=float, help="stop (after checkpointing) past this wall time")
     tr.add_argument("--max-train-samples", type=int, help="random subset of the training split")
+    tr.add_argument("--stride", type=float, default=1.0, metavar="SECONDS",
+                    help="seconds between training windows of raw sources (recorded data; shard "
+                         "folders are cut when simulated); validation stays at 1 (default 1)")
     tr.add_argument("--init-from", help="start from this checkpoint's weights (fine-tuning)")
     tr.add_argument("--resume", action="store_true", help="continue from RUN_DIR/last.pt")
     tr.add_argument("--model-config", help='JSON of SAMLConfig overrides, e.g. \'{"d_model": 32}\'')

@@ -121,7 +121,8 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--host", help="bind address (default 127.0.0.1; 0.0.0.0 in the container)")
     sv.add_argument("--http-port", type=int, help="default 8000; 0 picks a free port (logged)")
     sv.add_argument("--grpc-port", type=int, help="default 50051; 0 picks a free port (logged)")
-    sv.add_argument("--workers", type=int, help="inference threads (default 1)")
+    sv.add_argument("--workers", type=int, help="inference threads (default 1); 0: on the event loop's "
+                                                  "thread, no hand-off (one core)")
     sv.add_argument("--device", choices=DEVICES,
                     help="where the model runs (default cpu); cuda: ONNX Runtime's CUDA provider, TensorRT's "
                          "where installed, or TorchScript / eager PyTorch on the GPU")

@@ -464,7 +464,9 @@ class DataPlane:
         self.load_error: str | None = None
         self.warmed = False
         self.draining = False  # set on shutdown: not ready any more, in-flight calls still served
-        self._executor = ThreadPoolExecutor(settings.workers, thread_name_prefix="saml-infer")
+        # workers = 0: no pool, each call runs where it is awaited (the event loop's thread)
+        self._executor = (ThreadPoolExecutor(settings.workers, thread_name_prefix="saml-infer")
+                          if settings.workers > 0 else None)
         self._pending = 0  # calls submitted whose work has not ended (a timed-out running call counts)
         self._running = 0  # calls an inference thread is running now
         self._pending_lock = threading.Lock()
@@ -542,7 +544,8 @@ class DataPlane:
 
     def close(self) -> None:
         self.metrics.model_ready.set(0)
-        self._executor.shutdown(wait=True, cancel_futures=False)
+        if self._executor is not None:
+            self._executor.shutdown(wait=True, cancel_futures=False)
 
     # ---- model description ------------------------------------------------------------------
     def require_predictor(self) -> Predictor:
@@ -583,7 +586,7 @@ class DataPlane:
                                  f"(limit {self.settings.max_pending}); retry later")
             self._pending += 1
 
-    def _release(self, _: Future) -> None:
+    def _release(self, _: Future | None) -> None:
         with self._pending_lock:
             self._pending -= 1
 
@@ -591,7 +594,9 @@ class DataPlane:
                      deadline: bool = True) -> T:
         """Run ``fn(*args)`` in the inference pool within a deadline (``request_timeout_s``, or
         ``timeout_s`` when shorter; ``deadline=False``: none, for the warm-up); refuse when
-        ``max_pending`` calls are queued or running.
+        ``max_pending`` calls are queued or running. With ``workers = 0`` it runs here, blocking
+        the event loop for its duration: on one core a pool thread only adds GIL and wake-up
+        hand-offs (a running call still stops at its next ``check_deadline``).
 
         Raises:
             Overloaded: ``max_pending`` calls are already pending.
@@ -601,6 +606,11 @@ class DataPlane:
         budget = min(self.settings.request_timeout_s, timeout_s if timeout_s is not None else float("inf"))
         until = Deadline.after(budget if deadline else float("inf"))
         self._admit()
+        if self._executor is None:
+            try:
+                return self._run_counted(until, fn, args)
+            finally:
+                self._release(None)
         future = self._executor.submit(self._run_counted, until, fn, args)
         future.add_done_callback(self._release)  # when the work ends or is cancelled unstarted
         try:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import logging
 import signal
 import socket
@@ -141,6 +142,8 @@ class ServiceRuntime:
             if not self._warmed:  # a slow first forward is no request's deadline
                 await dp.submit(dp.warmup, deadline=False)
                 self._warmed = True
+                if self.settings.gc_freeze:
+                    freeze_heap()
         except ModelLoadError as e:
             log.error("%s", e)
             if self.settings.on_model_error == "exit":
@@ -191,6 +194,15 @@ class ServiceRuntime:
             warm.cancel()
         await self.stop()
         return self.exit_code
+
+
+def freeze_heap() -> None:
+    """Collect once, then move every object alive (torch, the model, the libraries, the warmed
+    caches) to the collector's permanent generation. A full collection walks every tracked
+    object: with the service's heap that was a pause of about 100 ms every few seconds under
+    load, which a call arriving then waits out. Frozen objects are never walked again."""
+    gc.collect()
+    gc.freeze()
 
 
 def configure_logging(level: str) -> None:

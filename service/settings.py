@@ -54,7 +54,8 @@ class ServiceSettings(BaseSettings):
                                                            "max(1, rate_limit))")
 
     # --- CPU work ----------------------------------------------------------------------------
-    workers: int = Field(1, ge=1, le=64, description="inference threads (the bounded executor)")
+    workers: int = Field(1, ge=0, le=64, description="inference threads (the bounded executor); 0: each call "
+                         "runs on the event loop's thread, without a thread hand-off (for one core)")
     device: Literal["cpu", "cuda"] = Field("cpu", description="where the model runs: cuda is ONNX Runtime's "
                                            "CUDA provider (TensorRT's where installed) or torch on the GPU")
     processes: int = Field(1, ge=1, le=64, description="server processes sharing the two ports (SO_REUSEPORT), "
@@ -63,6 +64,9 @@ class ServiceSettings(BaseSettings):
                              "processes > 1)")
     intra_op_threads: int | None = Field(None, ge=1, le=256,
                                          description="torch/ORT intra-op threads; default cores // (workers x processes)")
+    gc_freeze: bool = Field(True, description="after the warm-up, move every object alive to the garbage "
+                            "collector's permanent generation (full collections stop walking the model "
+                            "and libraries: no ~100 ms pauses under load)")
     max_pending: int = Field(64, ge=1, description="queued + running predictions before 503 / RESOURCE_EXHAUSTED")
     batch_wait_ms: float = Field(0.0, ge=0, le=50, description="micro-batching: calls reaching the forward "
                                  "within this many ms of each other share one (0: off; needs workers >= 2; "
@@ -231,4 +235,4 @@ class ServiceSettings(BaseSettings):
     def resolved_intra_op_threads(self) -> int:
         if self.intra_op_threads is not None:
             return self.intra_op_threads
-        return max(1, (os.cpu_count() or 1) // (self.workers * self.processes))
+        return max(1, (os.cpu_count() or 1) // (max(self.workers, 1) * self.processes))

@@ -31,6 +31,7 @@ from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
 from service.dataplane import (TIME_TOLERANCE_S, DataPlane, Limits, RequestShape, ServiceError, check_agent_ids,
                                check_deadline, check_lanes, check_shape, check_timestamps, cropped_lanes,
                                internal_error, target_positions)
+from service.lanes import Box, crop_box, crop_radius
 from service.schemas import (AgentStateIn, FieldError, FrameIn, InvalidRequest, PredictionOut,
                              errors_from_validation)
 from service.settings import ServiceSettings
@@ -156,6 +157,12 @@ class StreamState:
         self.tracks: dict[str, TrackBuffer] = {}
         self.lanes: list[Lane] = []
         self.lanes_frame_id: int | None = None  # the frame that sent ``lanes``
+        self.lanes_version = 0  # +1 each time a frame sends lanes (frame ids need not be unique)
+        self.crop_radius = crop_radius(self.limits.lane_crop_radius_m, profile)
+        # the last cropped map and its key (lanes version, snapped box): the box only moves when a
+        # target crosses a grid line, so most frames reuse it instead of clipping every lane again
+        self._crop_key: tuple[int, Box] | None = None
+        self._crop: list[Lane] = []
         self.last_timestamp: float | None = None
         self.last_frame_id: int | None = None
 
@@ -228,6 +235,7 @@ class StreamState:
         if frame.lanes:
             self.lanes = frame_lanes(frame)
             self.lanes_frame_id = frame.frame_id
+            self.lanes_version += 1
         for a in frame.agents:
             self._buffer_for(a).append(State(frame.timestamp, a.x, a.y, a.vx, a.vy, a.heading))
         self.last_timestamp = frame.timestamp
@@ -290,9 +298,22 @@ class StreamState:
         agents = [buf.track() for buf in self.tracks.values()]
         scene = Scene(f"stream/frame-{frame.frame_id}", agents, [], targets, t_now=frame.timestamp, source="stream")
         if targets:
-            scene.lanes = cropped_lanes(self.lanes, target_positions(scene, targets), self.limits, self.profile,
-                                        field=f"lanes (of frame {self.lanes_frame_id})")
+            scene.lanes = self._cropped_lanes(target_positions(scene, targets))
         return scene, targets, skipped
+
+    def _cropped_lanes(self, centres: np.ndarray) -> list[Lane]:
+        """The stream's lanes cut to the snapped box around ``centres`` ``[T, 2]``, reused while
+        neither the lanes nor the box change (the same list: the lane cache's key is unchanged).
+
+        Raises:
+            InvalidRequest: the lanes within reach exceed the lane budget (nothing is kept).
+        """
+        key = (self.lanes_version, crop_box(centres, self.crop_radius))
+        if key != self._crop_key:
+            self._crop = cropped_lanes(self.lanes, centres, self.limits, self.profile,
+                                       field=f"lanes (of frame {self.lanes_frame_id})")
+            self._crop_key = key
+        return self._crop
 
 
 def process_frame(state: StreamState, parse: Callable[[], FrameIn], dataplane: DataPlane,

@@ -63,6 +63,9 @@ class TrainConfig:
     max_steps: int | None = None
     max_minutes: float | None = None
     max_train_samples: int | None = None
+    # seconds between training windows of raw (non-shard) sources; validation keeps 1 s so its
+    # windows, and best.pt's choice, do not change with it
+    train_stride_s: float = 1.0
     val_max_samples: int | None = 2000
     setup_batches: int = 20
     init_from: str | None = None  # fine-tune from this checkpoint's weights
@@ -153,8 +156,8 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-def _concat(specs: list[str], profile: str, split: str) -> Dataset:
-    parts = [open_dataset(s, profile, split, progress=False) for s in specs]
+def _concat(specs: list[str], profile: str, split: str, stride_s: float = 1.0) -> Dataset:
+    parts = [open_dataset(s, profile, split, stride_s=stride_s, progress=False) for s in specs]
     parts = [p for p in parts if len(p)]
     if not parts:
         raise ValueError(f"no {split!r} windows in {specs}")
@@ -377,7 +380,7 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     rank, world = _dist_info()
     seed_everything(tc.seed)
     profile = get_profile(tc.profile)
-    train_ds = _subset(_concat(tc.data, tc.profile, "train"), tc.max_train_samples, tc.seed)
+    train_ds = _subset(_concat(tc.data, tc.profile, "train", tc.train_stride_s), tc.max_train_samples, tc.seed)
     val_ds = None  # sources without a validation split: best.pt tracks the training loss
     if tc.val_max_samples != 0:
         try:

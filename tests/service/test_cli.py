@@ -65,7 +65,7 @@ def test_stream_backlog_unset_answers_every_frame_and_bad_values_exit_2(monkeypa
 
 # settings read from the environment only (no flag); a new field must get a flag or be listed here
 ENV_ONLY = {"max_id_length", "stream_history_slack_s", "stream_max_points_per_agent", "tail_thresholds",
-            "tail_events_max_request_bytes", "reuse_port"}
+            "tail_events_max_request_bytes", "reuse_port", "gc_freeze"}
 
 
 def test_serve_flags_map_parser_dests_to_settings_fields():
@@ -80,7 +80,7 @@ def test_serve_flags_map_parser_dests_to_settings_fields():
 
 
 def test_bad_settings_exit_2_naming_the_setting(monkeypatch, capsys):
-    monkeypatch.setenv("SAML_WORKERS", "0")
+    monkeypatch.setenv("SAML_WORKERS", "-1")
     assert main(["serve"]) == 2
     assert "workers" in capsys.readouterr().err
     with pytest.raises(SystemExit):

@@ -16,7 +16,7 @@ from grpc_reflection.v1alpha import reflection_pb2, reflection_pb2_grpc
 from service._proto import forecaster_pb2 as pb
 from service._proto import forecaster_pb2_grpc as pb_grpc
 from service.server import ServiceRuntime
-from tests.service.conftest import GRPC_OPTIONS, make_settings
+from tests.service.conftest import GRPC_OPTIONS, make_settings, start_in_thread, stop_service
 from tests.service.scenes import highway_request, modified
 
 SERVICE = "saml.v1.MotionForecaster"
@@ -172,6 +172,25 @@ def test_stream_of_50_frames(service, stub):
     assert {s.agent_id: s.reason for s in by_i[47].skipped} == {"ghost": "unknown_agent"}
     assert [p.agent_id for p in by_i[47].predictions] == ["ego"]
     assert max(a.tracked_agents for a in answers) <= 8
+
+
+def test_workers_0_answers_on_the_event_loop_alike(service, stub, tiny_checkpoint):
+    """``workers = 0`` (no pool: each call runs on the event loop's thread) gives the same
+    answers over REST and a stream as the pooled server, and releases every admitted call."""
+    inline = start_in_thread(make_settings(tiny_checkpoint, workers=0))
+    try:
+        assert inline.runtime.dataplane._executor is None
+        payload = highway_request(targets=["ego", "n1"])
+        pooled_rest = service.http.post("/predict", json=payload).json()
+        inline_rest = inline.http.post("/predict", json=payload).json()
+        assert [p["modes"] for p in inline_rest["predictions"]] == [p["modes"] for p in pooled_rest["predictions"]]
+        with inline.channel() as channel:
+            inline_answers = list(pb_grpc.MotionForecasterStub(channel).StreamPredict(stream_frames(), timeout=120))
+        pooled_answers = list(stub.StreamPredict(stream_frames(), timeout=120))
+        assert [a.SerializeToString() for a in inline_answers] == [a.SerializeToString() for a in pooled_answers]
+        assert inline.runtime.dataplane._pending == 0
+    finally:
+        stop_service(inline)
 
 
 def test_stream_rejects_time_going_backwards_and_keeps_going(stub):

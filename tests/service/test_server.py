@@ -4,6 +4,7 @@ request, health transitions, exit codes, env configuration) and fault handling i
 from __future__ import annotations
 
 import dataclasses
+import gc
 import json
 import os
 import re
@@ -131,6 +132,24 @@ def test_sigterm_drains_an_in_flight_request_and_health_follows(tiny_checkpoint)
         assert statuses[:2] == [NOT_SERVING, SERVING]
     assert statuses[-2:] == [SERVING, NOT_SERVING]
     assert "shutting down" in server.log and "stopped" in server.log
+
+
+def test_the_heap_is_frozen_after_the_warm_up_unless_turned_off(tiny_checkpoint):
+    """``gc_freeze``: once warm, every object alive is in the collector's permanent generation
+    (full collections no longer walk the model and the libraries); ``SAML_GC_FREEZE=false`` keeps
+    the collector as it was."""
+    gc.unfreeze()
+    svc = start_in_thread(make_settings(tiny_checkpoint, gc_freeze=False))
+    try:
+        assert gc.get_freeze_count() == 0
+    finally:
+        stop_service(svc)
+    svc = start_in_thread(make_settings(tiny_checkpoint))
+    try:
+        assert gc.get_freeze_count() > 10_000  # torch alone holds far more tracked objects
+        assert svc.http.post("/predict", json=highway_request()).status_code == 200
+    finally:
+        stop_service(svc)
 
 
 def test_missing_model_exits_non_zero_with_a_clear_message(tmp_path):

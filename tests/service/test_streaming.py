@@ -115,3 +115,36 @@ def test_reclassified_agent_starts_a_new_track():
                                          "agents": [{"id": "a", "type": "cyclist", "x": 1.0, "y": 0.0}]}), 6)
     buf = state.tracks["a"]
     assert buf.type == "cyclist" and len(buf) == 1 and (buf.length, buf.width) == (1.8, 0.6)
+
+
+def _lanes(offset: float = 0.0) -> list[dict]:
+    """Three straight 2 km lanes along x, crossing every crop box."""
+    return [{"id": f"L{j}", "points": [[-1000.0, 3.5 * j + offset], [1000.0, 3.5 * j + offset]]} for j in range(3)]
+
+
+def _scene_lanes(state: StreamState, i: int, t: float, x: float, **kw):
+    state.ingest(frame(i, t, {"ego": (x, 0.0)}, **kw), 6)
+    scene, targets, _ = state.scene(frame(i, t, {"ego": (x, 0.0)}, targets=["ego"]))
+    assert targets == ["ego"]
+    return scene.lanes
+
+
+def test_cropped_lanes_are_reused_until_the_box_or_the_lanes_change():
+    from service.dataplane import cropped_lanes
+
+    state = StreamState(HIGHWAY, settings(stream_max_points_per_agent=256))
+    for i in range(30):  # 2.9 s of history at 10 Hz
+        state.ingest(frame(i, i / 10, {"ego": (0.1 * i, 0.0)}, **({"lanes": _lanes()} if i == 0 else {})), 6)
+    first = _scene_lanes(state, 30, 3.0, 3.0)
+    again = _scene_lanes(state, 31, 3.1, 3.1)  # moved 0.1 m: same snapped box
+    assert again is first
+    fresh = cropped_lanes(state.lanes, np.array([[3.1, 0.0]]), state.limits, HIGHWAY)
+    assert [(la.id, la.points.tolist()) for la in again] == [(la.id, la.points.tolist()) for la in fresh]
+
+    grid = state.crop_radius / 2  # past the next grid line: the box moves, the lanes are cut again
+    moved = _scene_lanes(state, 32, 3.2, 3.1 + grid)
+    assert moved is not first
+    assert max(la.points[:, 0].max() for la in moved) > max(la.points[:, 0].max() for la in first)
+
+    resent = _scene_lanes(state, 33, 3.3, 3.1 + grid, lanes=_lanes(offset=1.0))  # same box, new map
+    assert resent is not moved and resent[0].points[0, 1] == pytest.approx(1.0)
