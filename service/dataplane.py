@@ -424,7 +424,7 @@ def _is_finite(p: TargetPrediction) -> bool:
     scalars = [p.tail_index, *p.metrics.values(), *(m.probability for m in p.modes)]
     if p.tail_index_std is not None:
         scalars.append(p.tail_index_std)
-    return bool(np.isfinite(scalars).all() and all(np.isfinite(a).all() for a in arrays))
+    return bool(np.isfinite(np.concatenate([*arrays, np.asarray(scalars, dtype=np.float64)])).all())
 
 
 def prediction_out(p: TargetPrediction) -> PredictionOut:

@@ -19,7 +19,6 @@ lanes and the frame that sent them (its agent states are kept).
 from __future__ import annotations
 
 import logging
-from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, NamedTuple
 
@@ -53,47 +52,68 @@ class State(NamedTuple):
 
 
 class TrackBuffer:
-    """The recent states of one agent (oldest first), at most ``maxlen``."""
+    """The recent states of one agent (oldest first), at most ``maxlen``.
+
+    The states are rows ``(t, x, y, vx, vy, heading)`` of one float64 block ``[2 * maxlen, 6]``
+    (NaN where a value was not sent; a sent one is always finite), live between two cursors and
+    moved to the front when the block's end is reached, so ``track`` is a column slice, not a
+    Python loop over states; its ``AgentTrack`` is kept until the buffer changes.
+    """
 
     def __init__(self, agent_id: str, agent_type: str, length: float, width: float, maxlen: int) -> None:
         self.id = agent_id
         self.type = agent_type
         self.length = length
         self.width = width
-        self.states: deque[State] = deque(maxlen=maxlen)
+        self.maxlen = maxlen
+        self._rows = np.empty((2 * maxlen, len(State._fields)), dtype=np.float64)
+        self._lo = self._hi = 0  # live rows: [lo, hi)
+        self._track: AgentTrack | None = None
 
     def __len__(self) -> int:
-        return len(self.states)
+        return self._hi - self._lo
 
     @property
     def last_seen(self) -> float:
-        return self.states[-1].t
+        return float(self._rows[self._hi - 1, 0])
 
     @property
     def history_seconds(self) -> float:
-        return self.states[-1].t - self.states[0].t if self.states else 0.0
+        return float(self._rows[self._hi - 1, 0] - self._rows[self._lo, 0]) if len(self) else 0.0
 
     def append(self, state: State) -> None:
-        self.states.append(state)
+        if self._hi == len(self._rows):  # the block's end: live rows to the front
+            n = len(self)
+            self._rows[:n] = self._rows[self._lo:self._hi]
+            self._lo, self._hi = 0, n
+        self._rows[self._hi] = [np.nan if v is None else v for v in state]
+        self._hi += 1
+        if len(self) > self.maxlen:
+            self._lo += 1
+        self._track = None
 
     def trim(self, t_min: float) -> None:
         """Drop states older than ``t_min``."""
-        while self.states and self.states[0].t < t_min:
-            self.states.popleft()
+        first = self._lo + int(np.searchsorted(self._rows[self._lo:self._hi, 0], t_min, side="left"))
+        if first != self._lo:
+            self._lo = first
+            self._track = None
+
+    def resize(self, length: float, width: float) -> None:
+        if (length, width) != (self.length, self.width):
+            self.length, self.width = length, width
+            self._track = None
 
     def track(self) -> AgentTrack:
         """The buffer as an ``AgentTrack``; velocity and heading only when every state has them
         (else the Predictor derives them from the positions)."""
-        cols = list(zip(*self.states, strict=True))
-        t, x, y = (np.asarray(c, dtype=np.float64) for c in cols[:3])
-
-        def column(values: tuple) -> np.ndarray | None:
-            return None if any(v is None for v in values) else np.asarray(values, dtype=np.float64)
-
-        vx, vy, heading = column(cols[3]), column(cols[4]), column(cols[5])
-        if vx is None or vy is None:
-            vx = vy = None
-        return AgentTrack(self.id, self.type, t, x, y, vx, vy, heading, self.length, self.width)
+        if self._track is None:
+            t, x, y, vx, vy, heading = self._rows[self._lo:self._hi].T.copy()
+            sent_velocity = not (np.isnan(vx).any() or np.isnan(vy).any())
+            self._track = AgentTrack(self.id, self.type, t, x, y, vx if sent_velocity else None,
+                                     vy if sent_velocity else None,
+                                     None if np.isnan(heading).any() else heading, self.length, self.width)
+        return self._track
 
 
 @dataclass
@@ -251,7 +271,7 @@ class StreamState:
             buf = TrackBuffer(a.id, a.type, length, width, self.max_points)
             self.tracks[a.id] = buf
         else:
-            buf.length, buf.width = length, width
+            buf.resize(length, width)
         return buf
 
     def _evict(self, frame: FrameIn) -> None:
@@ -259,7 +279,7 @@ class StreamState:
         for agent_id in list(self.tracks):
             buf = self.tracks[agent_id]
             buf.trim(now - self.window_s)
-            if not buf.states or now - buf.last_seen > self.evict_after_s + TIME_TOLERANCE_S:
+            if not len(buf) or now - buf.last_seen > self.evict_after_s + TIME_TOLERANCE_S:
                 del self.tracks[agent_id]
         if len(self.tracks) > self.max_agents:
             in_frame = {a.id for a in frame.agents}
