@@ -137,3 +137,23 @@ def test_tail_metrics_attached_to_a_batch_read_at_once_equal_the_row_by_row_ones
     assert torch.equal(collate(block).tail_metrics, rows.tail_metrics)
     assert torch.equal(collate(block).tail_metrics, torch.from_numpy(values[[6, 1, 41, 4]]))
     assert torch.equal(collate(block).hist, rows.hist)
+
+
+def test_stride_sets_the_training_windows_of_a_raw_source_not_the_validation_ones(tmp_path):
+    """``train_stride_s`` (``saml train --stride``): 0.2 s cuts the fixture's 8 s scenario at
+    t_now = 1.0, 1.2, ... 3.0 (11 windows of its 2 vehicles) instead of 1, 2, 3; validation keeps 1 s."""
+    from model.training.trainer import build_training
+    from tests.model.data.test_convert import CR_FILE
+
+    folder = tmp_path / "commonroad"
+    folder.mkdir()
+    for g in (3, 13):  # group 3 trains, group 13 validates
+        (folder / f"USA_US101-{g}_1_T-1.xml").write_text(CR_FILE.read_text().replace(
+            "USA_US101-3_1_T-1", f"USA_US101-{g}_1_T-1"))
+    spec = f"commonroad:{folder}?train=3&val=13&test=15"
+    sizes = {}
+    for stride in (1.0, 0.2):
+        run = build_training(TrainConfig(data=[spec], profile="highway", train_stride_s=stride, batch_size=2,
+                                         progress=False, setup_batches=1, model_overrides=SMALL_MODEL))
+        sizes[stride] = (len(run.train_ds), len(run.val_ds))
+    assert sizes == {1.0: (6, 6), 0.2: (22, 6)}
