@@ -40,6 +40,7 @@ log = logging.getLogger("saml.service.streaming")
 SKIP_INSUFFICIENT_HISTORY = "insufficient_history"
 SKIP_NOT_IN_FRAME = "not_in_frame"
 SKIP_UNKNOWN_AGENT = "unknown_agent"
+INITIAL_TRACK_ROWS = 16  # a track buffer's first block; it doubles as the history grows
 
 
 class State(NamedTuple):
@@ -54,10 +55,11 @@ class State(NamedTuple):
 class TrackBuffer:
     """The recent states of one agent (oldest first), at most ``maxlen``.
 
-    The states are rows ``(t, x, y, vx, vy, heading)`` of one float64 block ``[2 * maxlen, 6]``
-    (NaN where a value was not sent; a sent one is always finite), live between two cursors and
-    moved to the front when the block's end is reached, so ``track`` is a column slice, not a
-    Python loop over states; its ``AgentTrack`` is kept until the buffer changes.
+    The states are rows ``(t, x, y, vx, vy, heading)`` of one float64 block (NaN where a value
+    was not sent; a sent one is always finite), live between two cursors. At the block's end the
+    live rows move to the front, into a block twice as large while more than half of it is live
+    (at most ``[2 * maxlen, 6]``). So ``track`` is a column slice, not a Python loop over states;
+    its ``AgentTrack`` is kept until the buffer changes.
     """
 
     def __init__(self, agent_id: str, agent_type: str, length: float, width: float, maxlen: int) -> None:
@@ -66,7 +68,7 @@ class TrackBuffer:
         self.length = length
         self.width = width
         self.maxlen = maxlen
-        self._rows = np.empty((2 * maxlen, len(State._fields)), dtype=np.float64)
+        self._rows = np.empty((min(INITIAL_TRACK_ROWS, 2 * maxlen), len(State._fields)), dtype=np.float64)
         self._lo = self._hi = 0  # live rows: [lo, hi)
         self._track: AgentTrack | None = None
 
@@ -82,15 +84,21 @@ class TrackBuffer:
         return float(self._rows[self._hi - 1, 0] - self._rows[self._lo, 0]) if len(self) else 0.0
 
     def append(self, state: State) -> None:
-        if self._hi == len(self._rows):  # the block's end: live rows to the front
-            n = len(self)
-            self._rows[:n] = self._rows[self._lo:self._hi]
-            self._lo, self._hi = 0, n
+        if self._hi == len(self._rows):
+            self._make_room()
         self._rows[self._hi] = [np.nan if v is None else v for v in state]
         self._hi += 1
         if len(self) > self.maxlen:
             self._lo += 1
         self._track = None
+
+    def _make_room(self) -> None:
+        n, size = len(self), len(self._rows)
+        if 2 * n > size:  # never at 2 * maxlen: at most maxlen rows are live
+            size = min(2 * size, 2 * self.maxlen)
+        rows = self._rows if size == len(self._rows) else np.empty((size, self._rows.shape[1]), np.float64)
+        rows[:n] = self._rows[self._lo:self._hi]
+        self._rows, self._lo, self._hi = rows, 0, n
 
     def trim(self, t_min: float) -> None:
         """Drop states older than ``t_min``."""

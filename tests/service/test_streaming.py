@@ -148,3 +148,18 @@ def test_cropped_lanes_are_reused_until_the_box_or_the_lanes_change():
 
     resent = _scene_lanes(state, 33, 3.3, 3.1 + grid, lanes=_lanes(offset=1.0))  # same box, new map
     assert resent is not moved and resent[0].points[0, 1] == pytest.approx(1.0)
+
+
+def test_track_buffer_grows_on_demand_and_keeps_its_states_in_order():
+    from service.streaming import INITIAL_TRACK_ROWS, State, TrackBuffer
+
+    buf = TrackBuffer("a", "vehicle", 4.5, 1.8, maxlen=40)
+    assert buf._rows.shape[0] == INITIAL_TRACK_ROWS
+    for i in range(200):  # past the cap many times: compacted, never above 2 * maxlen rows
+        buf.append(State(0.1 * i, float(i), 0.0, None, None, None))
+        assert buf._rows.shape[0] <= 80
+        if i % 7 == 0:
+            buf.trim(0.1 * i - 2.0)  # 2 s kept: 21 states
+        track = buf.track()
+        assert np.array_equal(track.x, np.arange(i - len(buf) + 1, i + 1, dtype=float))
+    assert len(buf) <= 40 and buf.track() is buf.track()  # kept until the buffer changes
