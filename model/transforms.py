@@ -357,7 +357,10 @@ def future_times(t_now: float, profile: Profile) -> np.ndarray:
 def observed_part(track: AgentTrack, t_now: float) -> AgentTrack | None:
     """The track up to ``t_now`` (None if it starts later). Kinematics derived from it never see
     the future: at ``t_now`` the velocity is a backward difference and the heading smoothing
-    window shrinks to past samples."""
+    window shrinks to past samples. A track that ends by ``t_now`` (every live stream's and
+    request's) is returned as it is."""
+    if track.t.shape[0] and track.t[-1] <= t_now + 1e-6:  # t increases: nothing to cut
+        return track
     keep = track.t <= t_now + 1e-6
     if not keep.any():
         return None
