@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from load_tests.grpc_stream_client import frame_message
+from load_tests.grpc_stream_client import _proto, frame_message
 from load_tests.scenes import SceneBank, StreamScript
 
 
@@ -29,7 +29,7 @@ class FrameReplay:
 
     def __init__(self, model: str, data: str, streams: int = 32, hz: float = 10.0, timed_frames: int = 50,
                  size: str = "typical") -> None:
-        from service._proto import forecaster_pb2 as pb
+        pb, _ = _proto()  # generated first where the checkout has no stubs yet
         from service.dataplane import DataPlane
         from service.grpc_server import lenient_parser
         from service.observability import ServiceMetrics

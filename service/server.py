@@ -94,7 +94,6 @@ class ServiceRuntime:
         self._stop: asyncio.Event | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self.bound = threading.Event()  # both ports bound (set from the serving loop)
-        self._warmed = False
 
     # ---- lifecycle --------------------------------------------------------------------------
     async def start(self) -> None:
@@ -139,9 +138,8 @@ class ServiceRuntime:
             log.error("not ready: %s", dp.not_ready_reason())
             return
         try:
-            if not self._warmed:  # a slow first forward is no request's deadline
+            if not dp.warmed:  # a slow first forward is no request's deadline
                 await dp.submit(dp.warmup, deadline=False)
-                self._warmed = True
                 if self.settings.gc_freeze:
                     freeze_heap()
         except ModelLoadError as e:
