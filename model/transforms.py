@@ -313,6 +313,30 @@ class LaneSegments:
         n = LaneSegments.resampled_points(float(s[-1]), spacing)
         return len(range(0, max(n - 1, 1), seg_points - 1))
 
+    @staticmethod
+    def counts(polylines: list[np.ndarray], spacing: float, seg_points: int) -> np.ndarray:
+        """``[count(p, spacing, seg_points) for p in polylines]`` as an int array, in a fixed
+        number of numpy calls (a request's lanes are checked against the segment budget this way):
+        the same repeated-point rule and the same left-to-right arclength sums."""
+        n_lanes = len(polylines)
+        sizes = np.array([p.shape[0] for p in polylines], dtype=np.int64)
+        if n_lanes == 0 or sizes.sum() == 0:
+            return np.zeros(n_lanes, dtype=np.int64)
+        points = np.concatenate([p.reshape(-1, 2) for p in polylines]).astype(np.float64, copy=False)
+        lane = np.repeat(np.arange(n_lanes), sizes)
+        step = np.hypot(*np.diff(points, axis=0).T)
+        keep = np.ones(points.shape[0], dtype=bool)
+        same = lane[1:] == lane[:-1]
+        keep[1:] = ~same | (step > 1e-6)  # a lane's first point, or a step over 1e-6 m
+        points, lane = points[keep], lane[keep]
+        within = lane[1:] == lane[:-1]
+        kept_step = np.hypot(*np.diff(points, axis=0).T)[within]
+        length = np.bincount(lane[1:][within], weights=kept_step, minlength=n_lanes)
+        kept = np.bincount(lane, minlength=n_lanes)
+        resampled = np.maximum(np.ceil(length / spacing).astype(np.int64) + 1, 2)
+        out = -(-np.maximum(resampled - 1, 1) // (seg_points - 1))  # len(range(0, m, seg_points - 1))
+        return np.where(sizes == 0, 0, np.where(kept == 1, 1, out))
+
     def nearest(self, origin: np.ndarray, radius: float, max_lanes: int) -> np.ndarray:
         """Indices of the ``max_lanes`` segments nearest to ``origin`` (by their closest point)
         within ``radius``, nearest first."""

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import asyncio
 import contextvars
-import json
 import logging
 import secrets
 import threading
@@ -250,6 +249,8 @@ def check_shape(shape: RequestShape, limits: Limits, max_agents: int | None = No
 
 
 def _first_out_of_range(values: list[float] | np.ndarray, limit: float) -> int | None:
+    if isinstance(values, list) and all(-limit <= v <= limit for v in values):
+        return None  # the usual answer, for a short list faster without numpy (a NaN fails the test)
     arr = np.abs(np.asarray(values, dtype=np.float64))
     bad = np.flatnonzero(arr > limit)
     return int(bad[0]) if bad.size else None
@@ -266,6 +267,10 @@ def check_lanes(lanes: list[LaneIn], limits: Limits) -> list[FieldError]:
     errors: list[FieldError] = []
     for i, lane in enumerate(lanes):
         errors += check_id_length(f"lanes[{i}].id", lane.id, limits)
+        bound = limits.max_coordinate
+        if isinstance(lane.points, list) and all(-bound <= x <= bound and -bound <= y <= bound
+                                                 for x, y in lane.points):
+            continue
         flat = np.asarray(lane.points, dtype=np.float64).reshape(-1)
         j = _first_out_of_range(flat, limits.max_coordinate)
         if j is not None:
@@ -428,14 +433,16 @@ def _is_finite(p: TargetPrediction) -> bool:
 
 
 def prediction_out(p: TargetPrediction) -> PredictionOut:
-    modes = [ModeOut(probability=m.probability, x=m.x.tolist(), y=m.y.tolist(),
-                     scale_x=m.scale_x.tolist(), scale_y=m.scale_y.tolist(),
-                     scale_along=m.scale_along.tolist(), scale_across=m.scale_across.tolist())
+    """The response model of one forecast, built without re-validating the floats and lists made
+    here (``model_construct``: the types are already the model's; ``_is_finite`` has run)."""
+    modes = [ModeOut.model_construct(probability=m.probability, x=m.x.tolist(), y=m.y.tolist(),
+                                     scale_x=m.scale_x.tolist(), scale_y=m.scale_y.tolist(),
+                                     scale_along=m.scale_along.tolist(), scale_across=m.scale_across.tolist())
              for m in p.modes]
     # t_now + k dt in binary floating point: 5.800000000000001 -> 5.8 (nanosecond rounding)
-    return PredictionOut(agent_id=p.agent_id, t=np.round(p.t, 9).tolist(), modes=modes, tail_index=p.tail_index,
-                         tail_index_std=p.tail_index_std, tail_category=p.tail_category,
-                         metrics=dict(p.metrics))
+    return PredictionOut.model_construct(agent_id=p.agent_id, t=np.round(p.t, 9).tolist(), modes=modes,
+                                         tail_index=p.tail_index, tail_index_std=p.tail_index_std,
+                                         tail_category=p.tail_category, metrics=dict(p.metrics))
 
 
 def configure_threads(intra_op_threads: int) -> None:
@@ -639,7 +646,7 @@ class DataPlane:
         return resp
 
     def _predict_keeping_request(self, parse: Callable[[], PredictRequest]) -> tuple[PredictResponse, Any]:
-        """``predict_sync`` plus, when a target is a tail event, its request as JSON (``False``
+        """``predict_sync`` plus, when a target is a tail event, its request as JSON text (``False``
         when too large to keep; None when no target is a tail event)."""
         req, resp = self._forecast(parse)
         if not any(self.tail_events.wants(p.tail_category) for p in resp.predictions):
@@ -647,9 +654,9 @@ class DataPlane:
         text = req.model_dump_json(exclude_none=True)
         if len(text) > self.settings.tail_events_max_request_bytes:
             return resp, False
-        return resp, json.loads(text)
+        return resp, text
 
-    def _record_tail_events(self, resp: PredictResponse, request: Any, latency_ms: float) -> None:
+    def _record_tail_events(self, resp: PredictResponse, request_json: str | bool, latency_ms: float) -> None:
         norm = self.require_predictor().info.get("metric_normalization")
         for p in resp.predictions:
             if not self.tail_events.wants(p.tail_category):
@@ -659,7 +666,7 @@ class DataPlane:
                 time=time.time(), scene_id=resp.scene_id, agent_id=p.agent_id,
                 tail_index=p.tail_index, tail_index_std=p.tail_index_std, tail_category=p.tail_category,
                 top_metrics=top, latency_ms=round(latency_ms, 3), client=CURRENT_CLIENT.get(),
-                request=request or None))
+                request_json=request_json or None))
 
     def predict_sync(self, parse: Callable[[], PredictRequest]) -> PredictResponse:
         """``predict`` without the pool. Raises only ``InvalidRequest`` and ``ServiceError``."""

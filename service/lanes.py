@@ -11,8 +11,10 @@ grid line: a stream or a planner sending the same map every cycle keeps hitting 
 map that lies inside the box is returned as it came (the same objects).
 
 What is left is then held to a budget (``check_lane_budget``): metres of lane and segments after
-resampling (``LaneSegments.count``, the resampler's own arithmetic), each error naming the lane
-at which the total ran past the limit.
+resampling (``LaneSegments.counts``, the resampler's own arithmetic), each error naming the lane
+at which the total ran past the limit. Both steps look at all lanes of a request at once (one
+concatenated point array), not lane by lane: per-lane numpy calls were a fifth of a typical
+request's server time.
 """
 
 from __future__ import annotations
@@ -106,16 +108,28 @@ def clip_polyline(points: np.ndarray, box: Box) -> list[np.ndarray]:
     return pieces
 
 
+def _inside_each(polylines: list[np.ndarray], box: Box) -> np.ndarray:
+    """``[box.contains(p) for p in polylines]`` as a bool array, from one concatenated array."""
+    sizes = [p.shape[0] for p in polylines]
+    if sum(sizes) == 0:
+        return np.ones(len(polylines), dtype=bool)
+    points = np.concatenate(polylines)
+    x, y = points[:, 0], points[:, 1]
+    outside = ~((x >= box.x0) & (x <= box.x1) & (y >= box.y0) & (y <= box.y1))
+    lane = np.repeat(np.arange(len(polylines)), sizes)
+    return np.bincount(lane[outside], minlength=len(polylines)) == 0
+
+
 def crop_lanes(lanes: list[Lane], centres: np.ndarray, radius: float) -> list[CroppedLane]:
     """Each lane clipped to ``crop_box(centres, radius)``; pieces of lane ``k`` are named
     ``k``'s id with ``#n`` appended when it splits."""
     if not lanes or len(centres) == 0:
         return []
     box = crop_box(np.asarray(centres, dtype=np.float64).reshape(-1, 2), radius)
+    polylines = [np.asarray(lane.points, dtype=np.float64).reshape(-1, 2) for lane in lanes]
     out: list[CroppedLane] = []
-    for k, lane in enumerate(lanes):
-        points = np.asarray(lane.points, dtype=np.float64)
-        if box.contains(points):
+    for k, (lane, points, inside) in enumerate(zip(lanes, polylines, _inside_each(polylines, box))):
+        if inside:
             out.append(CroppedLane(lane, k))
             continue
         pieces = clip_polyline(points, box)
@@ -124,24 +138,35 @@ def crop_lanes(lanes: list[Lane], centres: np.ndarray, radius: float) -> list[Cr
     return out
 
 
-def polyline_length(points: np.ndarray) -> float:
-    return float(np.hypot(*np.diff(points, axis=0).T).sum()) if len(points) > 1 else 0.0
+def polyline_lengths(polylines: list[np.ndarray]) -> np.ndarray:
+    """Length in metres of each ``[N_i, 2]`` polyline (0 for fewer than two points)."""
+    sizes = [p.shape[0] for p in polylines]
+    if sum(sizes) < 2:
+        return np.zeros(len(polylines))
+    points = np.concatenate([p.reshape(-1, 2) for p in polylines]).astype(np.float64, copy=False)
+    lane = np.repeat(np.arange(len(polylines)), sizes)
+    within = lane[1:] == lane[:-1]
+    step = np.hypot(*np.diff(points, axis=0).T)[within]
+    return np.bincount(lane[1:][within], weights=step, minlength=len(polylines))
 
 
 def check_lane_budget(lanes: list[CroppedLane], profile: Profile, max_length_m: float, max_segments: int,
                       field: str = "lanes") -> list[FieldError]:
     """The cropped lanes' total length and segment count against the limits; an error names
     ``{field}[k].points`` of the lane at which a total first runs past its limit."""
-    length, segments = 0.0, 0
-    for piece in lanes:
-        length += polyline_length(piece.lane.points)
-        segments += LaneSegments.count(piece.lane.points, profile.lane_spacing, profile.lane_points)
-        where = f"{field}[{piece.source}].points"
-        if length > max_length_m:
-            return [FieldError(where, f"lanes up to this one hold {length:.6g} m within reach of the targets; the "
-                                      f"limit is {max_length_m:.6g} m of lane per request (max_lane_length_m)")]
-        if segments > max_segments:
-            return [FieldError(where, f"lanes up to this one make {segments} segments of "
-                                      f"{profile.lane_points} points within reach of the targets; the limit is "
-                                      f"{max_segments} (max_lane_segments)")]
-    return []
+    if not lanes:
+        return []
+    polylines = [piece.lane.points for piece in lanes]
+    length = np.cumsum(polyline_lengths(polylines))
+    segments = np.cumsum(LaneSegments.counts(polylines, profile.lane_spacing, profile.lane_points))
+    over = np.flatnonzero((length > max_length_m) | (segments > max_segments))
+    if over.size == 0:
+        return []
+    k = int(over[0])
+    where = f"{field}[{lanes[k].source}].points"
+    if length[k] > max_length_m:
+        return [FieldError(where, f"lanes up to this one hold {length[k]:.6g} m within reach of the targets; the "
+                                  f"limit is {max_length_m:.6g} m of lane per request (max_lane_length_m)")]
+    return [FieldError(where, f"lanes up to this one make {int(segments[k])} segments of "
+                              f"{profile.lane_points} points within reach of the targets; the limit is "
+                              f"{max_segments} (max_lane_segments)")]

@@ -10,6 +10,7 @@ only its own: one tenant never sees another's inputs.
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 from collections import deque
@@ -32,14 +33,16 @@ class TailEvent:
     top_metrics: list[dict[str, float | str]]  # the metrics furthest above their training mean
     latency_ms: float
     client: str | None
-    request: dict[str, Any] | None  # the v1 request, when small enough to keep
+    request_json: str | None  # the v1 request as JSON, when small enough to keep (decoded when read)
 
     def public(self, with_request: bool = False) -> dict[str, Any]:
         out = asdict(self)
         out.pop("client")
-        if not with_request:
-            out.pop("request")
-            out["has_request"] = self.request is not None
+        text = out.pop("request_json")
+        if with_request:
+            out["request"] = None if text is None else json.loads(text)
+        else:
+            out["has_request"] = text is not None
         return out
 
 

@@ -12,7 +12,8 @@ from model.config import get_profile
 from model.inference.predictor import LaneCache, load_predictor
 from model.scene import Lane
 from model.transforms import LaneSegments, lane_segments
-from service.lanes import Box, CroppedLane, check_lane_budget, clip_polyline, crop_box, crop_lanes, crop_radius
+from service.lanes import (Box, CroppedLane, _inside_each, check_lane_budget, clip_polyline, crop_box, crop_lanes,
+                           crop_radius, polyline_lengths)
 
 HIGHWAY = get_profile("highway")
 BOMB = np.array([[9e6, 9e6], [-9e6, -9e6]])
@@ -24,6 +25,24 @@ BOMB = np.array([[9e6, 9e6], [-9e6, -9e6]])
 def test_segment_count_is_the_resamplers_own(points, spacing, seg_points):
     pts = np.asarray(points, dtype=np.float64)
     assert LaneSegments.count(pts, spacing, seg_points) == len(lane_segments(pts, spacing, seg_points))
+
+
+POLYLINE = st.lists(st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3)), min_size=0, max_size=12).map(
+    lambda pts: np.asarray(pts, dtype=np.float64).reshape(-1, 2))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.one_of(POLYLINE, POLYLINE.map(lambda p: np.repeat(p, 2, axis=0))), max_size=6),
+       st.sampled_from([0.5, 2.5]), st.sampled_from([2, 20]))
+def test_all_lanes_at_once_count_and_measure_as_each_alone(polylines, spacing, seg_points):
+    """The request path's one-pass forms: segment counts (repeated points included), lengths and
+    containment equal the per-lane ones."""
+    counts = LaneSegments.counts(polylines, spacing, seg_points)
+    assert counts.tolist() == [LaneSegments.count(p, spacing, seg_points) for p in polylines]
+    lengths = [float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0 for p in polylines]
+    np.testing.assert_allclose(polyline_lengths(polylines), lengths, rtol=1e-12, atol=1e-9)
+    box = Box(-300.0, -200.0, 400.0, 250.0)
+    assert _inside_each(polylines, box).tolist() == [box.contains(p) for p in polylines]
 
 
 def test_segment_count_of_the_bomb_lane_without_resampling_it():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import threading
 import tracemalloc
 
@@ -18,7 +19,8 @@ TOKEN_A, TOKEN_B = "tail-token-a-1234", "tail-token-b-5678"
 def _event(i: int, client: str | None = None) -> TailEvent:
     request = {"scene_id": f"s{i}", "agents": [{"id": "ego", "t": list(range(30))}]}
     return TailEvent(time=float(i), scene_id=f"s{i}", agent_id="ego", tail_index=float(i), tail_index_std=None,
-                     tail_category=4, top_metrics=[], latency_ms=1.0, client=client, request=request)
+                     tail_category=4, top_metrics=[], latency_ms=1.0, client=client,
+                     request_json=json.dumps(request))
 
 
 def test_the_buffer_stays_bounded_and_consistent_under_concurrent_writers():
