@@ -48,7 +48,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     profile = preset.profile if preset else (args.profile or "highway")
     card = simulate(profile, args.scenes, args.seed, args.out, workers=args.workers,
                     progress=not args.quiet, rates=preset.rates if preset else None,
-                    traffic=preset.traffic if preset else None, preset=preset.name if preset else None)
+                    traffic=preset.traffic if preset else None, preset=preset.name if preset else None,
+                    sensor=preset.sensor if preset else None)
     md = Path(args.out) / "datacard.md"
     print(md.read_text() if md.is_file() else json.dumps(card, indent=2))
     return 0

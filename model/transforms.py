@@ -149,6 +149,39 @@ def resample_track(track: AgentTrack, times: np.ndarray) -> tuple[np.ndarray, np
     return out, valid
 
 
+def causal_kinematics(t: np.ndarray, x: np.ndarray, y: np.ndarray, window_s: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Velocity and heading at each ``t`` from positions at or before it.
+
+    ``v(t) = (p(t) - p(t - w)) / w`` with ``p(t - w)`` interpolated (``w = window_s``, shortened
+    to what exists near the track start); the first sample, which has no past, takes the
+    forward difference to the second. Heading is ``atan2(vy, vx)``, held from the last step
+    faster than ``MIN_SPEED_FOR_HEADING`` (before the first such step: that step's heading).
+
+    Args:
+        t, x, y: ``[N]`` strictly increasing times and positions.
+    Returns:
+        vx, vy, heading, each ``[N]``.
+    """
+    n = t.shape[0]
+    if n < 2:
+        return np.zeros(n), np.zeros(n), np.zeros(n)
+    t_back = np.maximum(t - window_s, t[0])
+    x_back, y_back = np.interp(t_back, t, x), np.interp(t_back, t, y)
+    span = t - t_back
+    span[0] = 1.0  # filled below
+    vx, vy = (x - x_back) / span, (y - y_back) / span
+    vx[0] = (x[1] - x[0]) / (t[1] - t[0])
+    vy[0] = (y[1] - y[0]) / (t[1] - t[0])
+    heading = np.arctan2(vy, vx)
+    moving = np.hypot(vx, vy) >= MIN_SPEED_FOR_HEADING
+    if not moving.any():
+        return vx, vy, np.zeros(n)
+    idx = np.maximum.accumulate(np.where(moving, np.arange(n), -1))
+    idx[idx < 0] = int(np.argmax(moving))
+    return vx, vy, heading[idx]
+
+
 def history_states(agents: list[AgentTrack], t_now: float, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Every agent's observed kinematics on ``times``: what ``derive_kinematics`` of its
     ``observed_part`` then ``resample_track`` give one agent at a time, vectorised over the

@@ -69,7 +69,7 @@ from lxml import etree
 from model.config import Profile
 from model.data.windows import cut_windows, scoped_agent_id
 from model.scene import AgentTrack, Lane, Scene
-from model.transforms import MIN_SPEED_FOR_HEADING, resample_track
+from model.transforms import causal_kinematics, resample_track
 
 SOURCE = "commonroad"
 # Every obstacle of the NGSIM conversion starts at the scenario's first step and lasts 8-12.6 s,
@@ -447,39 +447,6 @@ def merge_group(scenarios: list[CommonRoadScenario]) -> list[Recording]:
 
 
 # ----------------------------------------------------------------------------- kinematics
-
-
-def causal_kinematics(t: np.ndarray, x: np.ndarray, y: np.ndarray, window_s: float
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Velocity and heading at each ``t`` from positions at or before it.
-
-    ``v(t) = (p(t) - p(t - w)) / w`` with ``p(t - w)`` interpolated (``w = window_s``, shortened
-    to what exists near the track start); the first sample, which has no past, takes the
-    forward difference to the second. Heading is ``atan2(vy, vx)``, held from the last step
-    faster than ``MIN_SPEED_FOR_HEADING`` (before the first such step: that step's heading).
-
-    Args:
-        t, x, y: ``[N]`` strictly increasing times and positions.
-    Returns:
-        vx, vy, heading, each ``[N]``.
-    """
-    n = t.shape[0]
-    if n < 2:
-        return np.zeros(n), np.zeros(n), np.zeros(n)
-    t_back = np.maximum(t - window_s, t[0])
-    x_back, y_back = np.interp(t_back, t, x), np.interp(t_back, t, y)
-    span = t - t_back
-    span[0] = 1.0  # filled below
-    vx, vy = (x - x_back) / span, (y - y_back) / span
-    vx[0] = (x[1] - x[0]) / (t[1] - t[0])
-    vy[0] = (y[1] - y[0]) / (t[1] - t[0])
-    heading = np.arctan2(vy, vx)
-    moving = np.hypot(vx, vy) >= MIN_SPEED_FOR_HEADING
-    if not moving.any():
-        return vx, vy, np.zeros(n)
-    idx = np.maximum.accumulate(np.where(moving, np.arange(n), -1))
-    idx[idx < 0] = int(np.argmax(moving))
-    return vx, vy, heading[idx]
 
 
 def resample_on_grid(track: AgentTrack, step: float, anchor: float = 0.0,

@@ -9,7 +9,7 @@ This module reads that intermediate in the main environment; it never imports th
 
 Keyframe timestamps (2 Hz, jittered by tens of ms) are snapped to their nominal slots
 ``t_now + k * 0.5 s``. Heading is the annotated box yaw (a current quantity); velocity is the
-backward difference of positions over one model step (``commonroad.causal_kinematics``), since
+backward difference of positions over one model step (``transforms.causal_kinematics``), since
 a central difference would reach 0.5 s into the future. Tracks are then resampled onto
 ``t_now + k * profile.dt`` and trimmed to the profile's history and future.
 Each challenge item (instance, sample) becomes one ``Scene`` with one target, ids scoped by the
@@ -34,9 +34,10 @@ from typing import Any, Iterator
 import numpy as np
 
 from model.config import Profile
-from model.data.commonroad import causal_kinematics, resample_on_grid
+from model.data.commonroad import resample_on_grid
 from model.data.windows import scoped_agent_id, trim_track, window_scene_id
 from model.scene import AGENT_TYPES, AgentTrack, Lane, Scene
+from model.transforms import causal_kinematics
 
 SOURCE = "nuscenes"
 FORMAT = "saml-nuscenes/1"

@@ -19,6 +19,14 @@ back into the preset's event rates.
 Urban searches the demand (``demand_scale``) and the traffic lights' green time
 (``green_scale``) with the driver parameters; highway the demand and the regime shares.
 
+``--sensor`` searches instead how the simulated vehicles are observed (:mod:`model.data.sim.sensor`:
+the position error's spread and correlation time, kinematics derived from the observed positions as
+the recorded-data loaders derive them), with the traffic and event rates of the existing preset
+``--name`` kept as they are, by the same objective; the result is written back into that preset::
+
+    python -m model.data.sim.calibrate --name highway-us101 --profile highway --sensor \
+        --target 'commonroad:../shared/data/ngsim-us101-commonroad?groups=1-14' --trials 24
+
 writes ``model/data/sim/presets/NAME.json`` (the best parameters and how they were found) and a
 CSV of every trial (``--log``).
 """
@@ -38,7 +46,8 @@ import numpy as np
 from model.config import get_profile
 from model.data.compare import QUANTITIES, collect_quantities, compare_values
 from model.data.sim.events import EventRates
-from model.data.sim.presets import PRESET_DIR, Preset
+from model.data.sim.presets import PRESET_DIR, Preset, load_preset
+from model.data.sim.sensor import SensorModel
 from model.data.sim.settings import SimConfig
 from model.data.sim.traffic import TrafficParams
 from model.data.sources import open_dataset
@@ -58,6 +67,10 @@ SEARCH_SPACE: dict[str, tuple[float, float, bool]] = {
     "lc_keep_right_scale": (0.05, 2.0, True),
     "lc_assertive_scale": (0.3, 3.0, True),
 }
+SENSOR_SPACE: dict[str, tuple[float, float, bool]] = {
+    "position_std_m": (0.02, 1.5, True),
+    "correlation_s": (0.1, 3.0, True),
+}
 HIGHWAY_ONLY = ("congested_share", "free_share")
 URBAN_ONLY = ("green_scale",)
 
@@ -76,14 +89,15 @@ def objective_of(sim: dict[str, np.ndarray], target: dict[str, np.ndarray]) -> t
 
 
 def simulate_quantities(profile: str, traffic: TrafficParams, rates: EventRates, scenes: int,
-                        runs: int, seed: int, workers: int) -> dict[str, np.ndarray]:
+                        runs: int, seed: int, workers: int, sensor: SensorModel | None = None
+                        ) -> dict[str, np.ndarray]:
     """Quantities of one short simulation with ``traffic`` (in a temporary folder)."""
     from model.data.sim.simulate import simulate
 
     config = replace(SimConfig.for_profile(profile), min_runs=runs)
     with tempfile.TemporaryDirectory(prefix="saml-calib-") as tmp:
         simulate(profile, scenes, seed, tmp, workers=workers, progress=False, rates=rates,
-                 config=config, traffic=traffic)
+                 config=config, traffic=traffic, sensor=sensor)
         ds = open_dataset(f"sim:{tmp}", profile)
         return collect_quantities(ds, get_profile(profile).dt)
 
@@ -145,6 +159,50 @@ def calibrate(name: str, profile: str, target: str, trials: int, scenes: int = 3
     return preset
 
 
+def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, runs: int = 6, seed: int = 0,
+                     workers: int = 2, log: str | Path | None = None, out_dir: str | Path = PRESET_DIR,
+                     progress: bool = True,
+                     simulate_fn: Callable[..., dict[str, np.ndarray]] = simulate_quantities,
+                     target_split: str | None = None) -> Preset:
+    """Fit preset ``name``'s sensor model (``SENSOR_SPACE``, kinematics derived) with its traffic
+    fixed; the first trial observes exactly (the reference). Writes the preset back; returns it."""
+    import optuna
+
+    preset = load_preset(name, out_dir)
+    profile = preset.profile
+    target_q = collect_quantities(open_dataset(target, profile, target_split), get_profile(profile).dt)
+    rows: list[dict[str, Any]] = []
+    start = time.time()
+
+    def score(trial: "optuna.Trial") -> float:
+        if trial.number == 0:
+            sensor, params = SensorModel(), {"position_std_m": 0.0, "correlation_s": 0.5}
+        else:
+            params = {k: trial.suggest_float(k, lo, hi, log=log_scale) for k, (lo, hi, log_scale) in SENSOR_SPACE.items()}
+            sensor = SensorModel(**params, derive_kinematics=True)
+        value, w1 = objective_of(simulate_fn(profile, preset.traffic, preset.rates, scenes, runs, seed, workers,
+                                             sensor=sensor), target_q)
+        rows.append({"trial": trial.number, "objective": round(value, 6), **params,
+                     **{f"w1_{k}": v for k, v in w1.items()}})
+        return value
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
+    study.optimize(score, n_trials=trials, show_progress_bar=progress)
+    best = study.best_trial
+    sensor = SensorModel(**best.params, derive_kinematics=True) if best.number else SensorModel()
+    if log:
+        _write_log(rows, log)
+    calibration = {**preset.calibration, "sensor_search": {
+        "target": target, "target_split": target_split or "all", "trials": len(rows),
+        "scenes_per_trial": scenes, "runs_per_trial": runs, "seed": seed,
+        "objective_exact_sensor": rows[0]["objective"], "objective_best": round(study.best_value, 6),
+        "best_trial": best.number, "seconds": round(time.time() - start, 1)}}
+    preset = replace(preset, sensor=sensor, calibration=calibration)
+    preset.write(out_dir)
+    return preset
+
+
 def _write_log(rows: list[dict[str, Any]], path: str | Path) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -170,7 +228,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--log", help="CSV of every trial's parameters and distances")
     ap.add_argument("--out-dir", default=str(PRESET_DIR))
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--sensor", action="store_true",
+                    help="fit the sensor model of the existing preset --name (its traffic kept)")
     args = ap.parse_args(argv)
+    if args.sensor:
+        preset = calibrate_sensor(args.name, args.target, args.trials, args.scenes, args.runs, args.seed,
+                                  args.workers, log=args.log, out_dir=args.out_dir, progress=not args.quiet,
+                                  target_split=args.target_split)
+        c = preset.calibration["sensor_search"]
+        print(f"{preset.name}: objective {c['objective_exact_sensor']:.4f} (observed exactly) -> "
+              f"{c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}): {preset.sensor}; "
+              f"wrote {Path(args.out_dir) / (preset.name + '.json')}")
+        return 0
     preset = calibrate(args.name, args.profile, args.target, args.trials, args.scenes, args.runs,
                        args.seed, args.workers, log=args.log, out_dir=args.out_dir,
                        progress=not args.quiet, target_split=args.target_split,

@@ -5,6 +5,7 @@ A preset file::
 
     {"name": "highway-us101", "profile": "highway", "description": "...",
      "event_rates": {...EventRates...}, "traffic": {...TrafficParams...},
+     "sensor": {...SensorModel...},  # optional: how the vehicles are observed (default: exactly)
      "calibration": {"target": "SOURCE:PATH", "command": "...", "trials": N, ...}}
 
 ``calibration`` records how the parameters were found (:mod:`model.data.sim.calibrate`); it is
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from model.data.sim.events import EventRates
+from model.data.sim.sensor import SensorModel
 from model.data.sim.traffic import TrafficParams
 
 PRESET_DIR = Path(__file__).parent / "presets"
@@ -32,11 +34,14 @@ class Preset:
     traffic: TrafficParams
     description: str = ""
     calibration: dict[str, Any] = field(default_factory=dict)
+    sensor: SensorModel = field(default_factory=SensorModel)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"name": self.name, "profile": self.profile, "description": self.description,
-                "event_rates": self.rates.to_dict(), "traffic": self.traffic.to_dict(),
-                "calibration": self.calibration}
+        out = {"name": self.name, "profile": self.profile, "description": self.description,
+               "event_rates": self.rates.to_dict(), "traffic": self.traffic.to_dict()}
+        if self.sensor.enabled:
+            out["sensor"] = self.sensor.to_dict()
+        return {**out, "calibration": self.calibration}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Preset":
@@ -45,7 +50,7 @@ class Preset:
             raise ValueError(f"preset {d.get('name', '?')!r}: missing key(s) {missing}")
         return cls(d["name"], d["profile"], EventRates(**d["event_rates"]),
                    TrafficParams.from_dict(d["traffic"]), d.get("description", ""),
-                   d.get("calibration", {}))
+                   d.get("calibration", {}), SensorModel.from_dict(d.get("sensor")))
 
     def write(self, directory: str | Path = PRESET_DIR) -> Path:
         path = Path(directory) / f"{self.name}.json"

@@ -12,7 +12,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import time
 from collections import deque
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,7 @@ from model.data.sim.datacard import TIMING_KEY, CardBuilder, RunSummary, without
 from model.data.sim.events import EVENT_KINDS, EventRates
 from model.data.sim.maps import PROFILE_NETWORKS
 from model.data.sim.runner import RunSpec, derive_seed, load_libsumo, run_simulation
+from model.data.sim.sensor import SensorModel
 from model.data.sim.settings import SimConfig
 from model.data.sim.traffic import TrafficParams
 from model.data.sim.windows import LABEL_DEFINITIONS, RunWindows, WindowCutter
@@ -45,6 +46,7 @@ class RunJob:
     spec: RunSpec
     config: SimConfig
     windows_per_run: int
+    sensor: SensorModel = field(default_factory=SensorModel)
 
     @property
     def split(self) -> int:
@@ -61,6 +63,7 @@ def run_job(job: RunJob) -> RunResult:
     """Simulate one run and cut its windows (executed in a worker process)."""
     rec = run_simulation(job.spec)
     profile = get_profile(job.spec.profile)
+    job.sensor.observe(rec, np.random.default_rng([job.spec.seed, 3]), window_s=profile.dt)
     wcfg = replace(job.config.windows, max_windows=job.windows_per_run)
     cutter = WindowCutter(rec, profile, wcfg, job.split)
     windows = cutter.cut(np.random.default_rng([job.spec.seed, 2]))
@@ -97,7 +100,7 @@ def _clear_previous(out: Path) -> None:
 def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int = 2,
              progress: bool = True, rates: EventRates | None = None,
              config: SimConfig | None = None, traffic: TrafficParams | None = None,
-             preset: str | None = None) -> dict[str, Any]:
+             preset: str | None = None, sensor: SensorModel | None = None) -> dict[str, Any]:
     """Simulate ``scenes`` target windows of ``profile`` into the shard folder ``out``.
 
     Args:
@@ -111,6 +114,7 @@ def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int
         config: run and window settings (defaults: ``SimConfig.for_profile(profile)``).
         traffic: demand and driver calibration (defaults: the built-in traffic).
         preset: the name of the preset ``rates`` and ``traffic`` come from (recorded only).
+        sensor: how the vehicles are observed (default: exactly, as SUMO moves them).
     Returns:
         The data card (also written to ``out/datacard.json``).
     """
@@ -123,6 +127,7 @@ def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int
         raise ValueError(f"workers must be >= 1, got {workers}")
     rates = rates or EventRates()
     traffic = traffic or TrafficParams()
+    sensor = sensor or SensorModel()
     config = config or SimConfig.for_profile(profile)
     per_run = config.windows_per_run(scenes)
     out = Path(out)
@@ -132,7 +137,7 @@ def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int
     def job(r: int) -> RunJob:
         spec = RunSpec(r, derive_seed(seed, r), profile, config.duration_s, rates,
                        config.eligibility, traffic)
-        return RunJob(spec, config, per_run)
+        return RunJob(spec, config, per_run, sensor)
 
     load_libsumo()  # fail here, not in a worker, when the 'sim' extra is missing
 
@@ -149,7 +154,7 @@ def simulate(profile: str, scenes: int, seed: int, out: str | Path, workers: int
     seconds = time.perf_counter() - start
     meta = {"simulator": _sumo_version(), "event_rates": rates.to_dict(),
             "config": config.to_dict(), "windows_per_run": per_run,
-            "preset": preset, "traffic": traffic.to_dict(),
+            "preset": preset, "traffic": traffic.to_dict(), "sensor": sensor.to_dict(),
             "label_definitions": LABEL_DEFINITIONS}
     data_card = card.card(profile, seed, meta)
     writer.meta.update(without_timing(data_card))

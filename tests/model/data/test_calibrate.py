@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from model.data.compare import QUANTITIES
-from model.data.sim.calibrate import calibrate, objective_of
+from model.data.sim.calibrate import calibrate, calibrate_sensor, objective_of
 from model.data.sim.drivers import DRIVER_TYPES, vtype_distribution_xml
 from model.data.sim.events import EventRates
 from model.data.sim.presets import Preset, available_presets, load_preset
+from model.data.sim.sensor import SensorModel
 from model.data.sim.traffic import TrafficParams
 from tests.synthetic import write_synthetic_shards
 
@@ -52,6 +53,35 @@ def test_the_search_finds_the_parameter_that_reproduces_the_target(tmp_path, mon
     assert stored == preset
     assert stored.traffic.congested_share is None  # written back into the event rates
     assert 0.0 <= stored.rates.stop_and_go <= 0.9
+
+
+def test_the_sensor_search_fits_the_error_spread_and_keeps_the_traffic(tmp_path, monkeypatch):
+    # a stand-in simulator whose jerk spread is 10 x the position error's: the target (3 m/s^3)
+    # is reproduced at 0.3 m; observing exactly (0) is the reference trial
+    target_dir = write_synthetic_shards(tmp_path / "target", n=30)
+    Preset("fit", "highway", EventRates(hard_brake=5.0), TrafficParams(demand_scale=1.2),
+           calibration={"trials": 3}).write(tmp_path)
+
+    def fake_simulate(profile, traffic, rates, scenes, runs, seed, workers, sensor):
+        assert traffic.demand_scale == 1.2 and rates.hard_brake == 5.0
+        q = quantities(20.0, seed=seed)
+        q["jerk"] = np.random.default_rng(seed).normal(0.0, 0.1 + 10.0 * sensor.position_std_m, 4000)
+        return q
+
+    import model.data.sim.calibrate as cal
+
+    target_q = quantities(20.0, seed=7)
+    target_q["jerk"] = np.random.default_rng(7).normal(0.0, 3.1, 4000)
+    monkeypatch.setattr(cal, "collect_quantities", lambda ds, dt, max_windows=None: target_q)
+    preset = calibrate_sensor("fit", f"sim:{target_dir}", trials=30, out_dir=tmp_path, progress=False,
+                              simulate_fn=fake_simulate)
+    assert preset.sensor.position_std_m == pytest.approx(0.3, abs=0.04) and preset.sensor.derive_kinematics
+    search = preset.calibration["sensor_search"]
+    assert search["objective_best"] < search["objective_exact_sensor"] and search["trials"] == 30
+    assert preset.calibration["trials"] == 3  # the traffic search's record is kept
+    assert load_preset("fit", tmp_path) == preset
+    assert preset.traffic == TrafficParams(demand_scale=1.2)
+    assert isinstance(preset.sensor, SensorModel)
 
 
 def test_a_real_search_simulates_every_trial_and_writes_the_preset(tmp_path):
@@ -102,6 +132,7 @@ def test_simulate_with_the_committed_preset_records_it(tmp_path, capsys):
     assert card["preset"] == "highway-us101"
     assert card["traffic"] == preset.traffic.to_dict()
     assert card["event_rates"] == preset.rates.to_dict()
+    assert card["sensor"] == preset.sensor.to_dict()
     assert main(["simulate", "--preset", "highway-us101", "--profile", "urban", "--scenes", "5",
                  "--out", str(tmp_path / "u")]) != 0
     assert "is a highway preset, not --profile urban" in capsys.readouterr().err
