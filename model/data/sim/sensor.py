@@ -4,9 +4,9 @@ SUMO's trajectories are exact: a vehicle's acceleration changes smoothly, its ya
 between lane changes. Recorded traffic is tracked from video or sensors, and its positions carry
 errors that are correlated over fractions of a second; the loaders of recorded data then derive
 velocity and heading from those positions (``transforms.causal_kinematics``). The jerk, lateral
-acceleration and yaw rate of NGSIM US-101 are mostly that error (median |jerk| 2.3 m/s³ against
-0.09 in the simulation, `docs/results/sim_to_real/README.md`), so a simulation calibrated to
-recorded traffic has to be observed the same way.
+acceleration and yaw rate of recorded traffic are largely that error (the figures for NGSIM
+US-101 are in ``docs/results/sim_to_real/README.md``), so a simulation calibrated to recorded
+traffic has to be observed the same way.
 
 ``SensorModel.observe`` replaces each vehicle's centre ``x, y`` by ``x + e_x, y + e_y``, with
 ``e`` a stationary first-order autoregressive (Ornstein-Uhlenbeck) process per axis: standard
