@@ -295,6 +295,26 @@ class Sample:
     tail_metrics: np.ndarray | None = None  # [14] raw tail metrics, when computed ahead of training
 
 
+def stacked_polylines(polylines: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Polylines ``[N_i, 2]`` as one ``[sum N_i, 2]`` float64 array and each point's polyline index."""
+    sizes = [p.shape[0] for p in polylines]
+    if sum(sizes) == 0:
+        return np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
+    points = np.concatenate([p.reshape(-1, 2) for p in polylines]).astype(np.float64, copy=False)
+    return points, np.repeat(np.arange(len(polylines)), sizes)
+
+
+def polyline_lengths(polylines: list[np.ndarray], points: np.ndarray | None = None,
+                     owner: np.ndarray | None = None) -> np.ndarray:
+    """Length in metres of each ``[N_i, 2]`` polyline (0 for fewer than two points), summed left
+    to right; ``points``/``owner``: ``stacked_polylines(polylines)`` when the caller has it."""
+    if points is None or owner is None:
+        points, owner = stacked_polylines(polylines)
+    within = owner[1:] == owner[:-1]
+    step = np.hypot(*np.diff(points, axis=0).T)[within] if points.shape[0] > 1 else np.zeros(0)
+    return np.bincount(owner[1:][within], weights=step, minlength=len(polylines))
+
+
 @dataclass
 class LaneSegments:
     """A scene's lanes cut into fixed-size segments in the world frame, once per map.
@@ -352,23 +372,17 @@ class LaneSegments:
         number of numpy calls (a request's lanes are checked against the segment budget this way):
         the same repeated-point rule and the same left-to-right arclength sums."""
         n_lanes = len(polylines)
-        sizes = np.array([p.shape[0] for p in polylines], dtype=np.int64)
-        if n_lanes == 0 or sizes.sum() == 0:
+        points, lane = stacked_polylines(polylines)
+        if points.shape[0] == 0:
             return np.zeros(n_lanes, dtype=np.int64)
-        points = np.concatenate([p.reshape(-1, 2) for p in polylines]).astype(np.float64, copy=False)
-        lane = np.repeat(np.arange(n_lanes), sizes)
         step = np.hypot(*np.diff(points, axis=0).T)
         keep = np.ones(points.shape[0], dtype=bool)
-        same = lane[1:] == lane[:-1]
-        keep[1:] = ~same | (step > 1e-6)  # a lane's first point, or a step over 1e-6 m
-        points, lane = points[keep], lane[keep]
-        within = lane[1:] == lane[:-1]
-        kept_step = np.hypot(*np.diff(points, axis=0).T)[within]
-        length = np.bincount(lane[1:][within], weights=kept_step, minlength=n_lanes)
-        kept = np.bincount(lane, minlength=n_lanes)
+        keep[1:] = (lane[1:] != lane[:-1]) | (step > 1e-6)  # a lane's first point, or a step over 1e-6 m
+        length = polyline_lengths(polylines, *(points[keep], lane[keep]))
+        kept = np.bincount(lane[keep], minlength=n_lanes)
         resampled = np.maximum(np.ceil(length / spacing).astype(np.int64) + 1, 2)
         out = -(-np.maximum(resampled - 1, 1) // (seg_points - 1))  # len(range(0, m, seg_points - 1))
-        return np.where(sizes == 0, 0, np.where(kept == 1, 1, out))
+        return np.where(kept == 0, 0, np.where(kept == 1, 1, out))
 
     def nearest(self, origin: np.ndarray, radius: float, max_lanes: int) -> np.ndarray:
         """Indices of the ``max_lanes`` segments nearest to ``origin`` (by their closest point)

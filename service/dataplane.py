@@ -265,12 +265,12 @@ def check_id_length(field: str, value: str, limits: Limits) -> list[FieldError]:
 def check_lanes(lanes: list[LaneIn], limits: Limits) -> list[FieldError]:
     """Lane ids and coordinates against ``limits`` (the counts are ``check_shape``'s)."""
     errors: list[FieldError] = []
+    bound = limits.max_coordinate
     for i, lane in enumerate(lanes):
         errors += check_id_length(f"lanes[{i}].id", lane.id, limits)
-        bound = limits.max_coordinate
         if isinstance(lane.points, list) and all(-bound <= x <= bound and -bound <= y <= bound
                                                  for x, y in lane.points):
-            continue
+            continue  # the usual answer, as in _first_out_of_range
         flat = np.asarray(lane.points, dtype=np.float64).reshape(-1)
         j = _first_out_of_range(flat, limits.max_coordinate)
         if j is not None:

@@ -13,8 +13,8 @@ map that lies inside the box is returned as it came (the same objects).
 What is left is then held to a budget (``check_lane_budget``): metres of lane and segments after
 resampling (``LaneSegments.counts``, the resampler's own arithmetic), each error naming the lane
 at which the total ran past the limit. Both steps look at all lanes of a request at once (one
-concatenated point array), not lane by lane: per-lane numpy calls were a fifth of a typical
-request's server time.
+concatenated point array, ``stacked_polylines``), not lane by lane: a request has tens of lanes,
+and per-lane numpy calls cost more than the arithmetic.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numpy as np
 
 from model.config import Profile
 from model.scene import Lane
-from model.transforms import LaneSegments
+from model.transforms import LaneSegments, polyline_lengths, stacked_polylines
 from service.schemas import FieldError
 
 GRID_FRACTION = 0.5  # the crop box snaps to multiples of radius * GRID_FRACTION
@@ -109,15 +109,11 @@ def clip_polyline(points: np.ndarray, box: Box) -> list[np.ndarray]:
 
 
 def _inside_each(polylines: list[np.ndarray], box: Box) -> np.ndarray:
-    """``[box.contains(p) for p in polylines]`` as a bool array, from one concatenated array."""
-    sizes = [p.shape[0] for p in polylines]
-    if sum(sizes) == 0:
-        return np.ones(len(polylines), dtype=bool)
-    points = np.concatenate(polylines)
+    """``[box.contains(p) for p in polylines]`` as a bool array, from one stacked array."""
+    points, owner = stacked_polylines(polylines)
     x, y = points[:, 0], points[:, 1]
     outside = ~((x >= box.x0) & (x <= box.x1) & (y >= box.y0) & (y <= box.y1))
-    lane = np.repeat(np.arange(len(polylines)), sizes)
-    return np.bincount(lane[outside], minlength=len(polylines)) == 0
+    return np.bincount(owner[outside], minlength=len(polylines)) == 0
 
 
 def crop_lanes(lanes: list[Lane], centres: np.ndarray, radius: float) -> list[CroppedLane]:
@@ -136,18 +132,6 @@ def crop_lanes(lanes: list[Lane], centres: np.ndarray, radius: float) -> list[Cr
         for n, piece in enumerate(pieces):
             out.append(CroppedLane(Lane(lane.id if len(pieces) == 1 else f"{lane.id}#{n}", piece), k))
     return out
-
-
-def polyline_lengths(polylines: list[np.ndarray]) -> np.ndarray:
-    """Length in metres of each ``[N_i, 2]`` polyline (0 for fewer than two points)."""
-    sizes = [p.shape[0] for p in polylines]
-    if sum(sizes) < 2:
-        return np.zeros(len(polylines))
-    points = np.concatenate([p.reshape(-1, 2) for p in polylines]).astype(np.float64, copy=False)
-    lane = np.repeat(np.arange(len(polylines)), sizes)
-    within = lane[1:] == lane[:-1]
-    step = np.hypot(*np.diff(points, axis=0).T)[within]
-    return np.bincount(lane[1:][within], weights=step, minlength=len(polylines))
 
 
 def check_lane_budget(lanes: list[CroppedLane], profile: Profile, max_length_m: float, max_segments: int,

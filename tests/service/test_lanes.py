@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 from model.config import get_profile
 from model.inference.predictor import LaneCache, load_predictor
 from model.scene import Lane
-from model.transforms import LaneSegments, lane_segments
+from model.transforms import LaneSegments, lane_segments, polyline_lengths
 from service.lanes import (Box, CroppedLane, _inside_each, check_lane_budget, clip_polyline, crop_box, crop_lanes,
-                           crop_radius, polyline_lengths)
+                           crop_radius)
 
 HIGHWAY = get_profile("highway")
 BOMB = np.array([[9e6, 9e6], [-9e6, -9e6]])
