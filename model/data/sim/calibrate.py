@@ -163,12 +163,16 @@ def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, run
                      workers: int = 2, log: str | Path | None = None, out_dir: str | Path = PRESET_DIR,
                      progress: bool = True,
                      simulate_fn: Callable[..., dict[str, np.ndarray]] = simulate_quantities,
-                     target_split: str | None = None) -> Preset:
+                     target_split: str | None = None, max_minutes: float | None = None,
+                     profile: str | None = None) -> Preset:
     """Fit preset ``name``'s sensor model (``SENSOR_SPACE``, kinematics derived) with its traffic
-    fixed; the first trial observes exactly (the reference). Writes the preset back; returns it."""
+    fixed; the first trial observes exactly (the reference). Writes the preset back; returns it.
+    ``profile``, if given, must be the preset's."""
     import optuna
 
     preset = load_preset(name, out_dir)
+    if profile is not None and profile != preset.profile:
+        raise ValueError(f"preset {name} is a {preset.profile} preset, not --profile {profile}")
     profile = preset.profile
     target_q = collect_quantities(open_dataset(target, profile, target_split), get_profile(profile).dt)
     rows: list[dict[str, Any]] = []
@@ -188,7 +192,8 @@ def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, run
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
-    study.optimize(score, n_trials=trials, show_progress_bar=progress)
+    study.optimize(score, n_trials=trials, show_progress_bar=progress,
+                   timeout=None if max_minutes is None else 60.0 * max_minutes)
     best = study.best_trial
     sensor = SensorModel(**best.params, derive_kinematics=True) if best.number else SensorModel()
     if log:
@@ -234,7 +239,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.sensor:
         preset = calibrate_sensor(args.name, args.target, args.trials, args.scenes, args.runs, args.seed,
                                   args.workers, log=args.log, out_dir=args.out_dir, progress=not args.quiet,
-                                  target_split=args.target_split)
+                                  target_split=args.target_split, max_minutes=args.max_minutes,
+                                  profile=args.profile)
         c = preset.calibration["sensor_search"]
         print(f"{preset.name}: objective {c['objective_exact_sensor']:.4f} (observed exactly) -> "
               f"{c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}): {preset.sensor}; "
