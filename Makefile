@@ -77,16 +77,18 @@ checkpoint-highway: setup
 	  --summary runs/highway/train_summary.json --datacard data/sim-highway-60k/datacard.json \
 	  --command "make checkpoint-highway" $(REAL_HIGHWAY)
 
-# The same recipe on the traffic fitted to NGSIM US-101 groups 1-14 (saml simulate --preset
-# highway-us101; docs/results/sim_to_real/README.md), scored on the unseen groups 15-20.
+# The same recipe on the traffic fitted to NGSIM US-101 groups 1-14 and observed through the
+# preset's sensor model (saml simulate --preset highway-us101; docs/results/sim_to_real/README.md),
+# with the constant-velocity prior (better on NGSIM than the acceleration prior here), scored on
+# the unseen groups 15-20.
 checkpoint-highway-us101: setup
-	$(BIN)/saml simulate --preset highway-us101 --scenes 60000 --seed 0 --out data/sim-us101-60k --quiet
-	$(BIN)/saml train --data sim:data/sim-us101-60k --profile highway --epochs 1000 \
+	$(BIN)/saml simulate --preset highway-us101 --scenes 60000 --seed 0 --out data/sim-us101-sensor-60k --quiet
+	$(BIN)/saml train --data sim:data/sim-us101-sensor-60k --profile highway --epochs 1000 \
 	  --max-steps 3000 --max-minutes 110 --eval-every-samples 128000 --refit-mode-head 30 --seed 0 \
-	  --out runs/highway-us101 --quiet $(RESUME)
-	mkdir -p models/highway-us101 && cp runs/highway-us101/best.pt models/highway-us101/model.pt
-	$(BIN)/python -m model.training.card --checkpoint models/highway-us101/model.pt --data sim:data/sim-us101-60k \
-	  --summary runs/highway-us101/train_summary.json --datacard data/sim-us101-60k/datacard.json \
+	  --model-config '{"kinematic_prior": "cv"}' --out runs/highway-us101-sensor-cv --quiet $(RESUME)
+	mkdir -p models/highway-us101 && cp runs/highway-us101-sensor-cv/best.pt models/highway-us101/model.pt
+	$(BIN)/python -m model.training.card --checkpoint models/highway-us101/model.pt --data sim:data/sim-us101-sensor-60k \
+	  --summary runs/highway-us101-sensor-cv/train_summary.json --datacard data/sim-us101-sensor-60k/datacard.json \
 	  --command "make checkpoint-highway-us101" $(REAL_HIGHWAY)
 
 checkpoint-urban: setup
