@@ -13,11 +13,15 @@ sampled, so the shares are of busy time.
 
 from __future__ import annotations
 
+import cProfile
+import pstats
 import re
 import shutil
 import subprocess
+import sys
 from collections import Counter
 from pathlib import Path
+from typing import Callable
 
 FRAME = re.compile(r"^(?P<func>.*?) \((?P<file>[^()]*?)(?::(?P<line>\d+))?\)$")
 
@@ -107,3 +111,13 @@ def start_recording(pid: int, seconds: float, out: Path, rate: int = 200) -> sub
     return subprocess.Popen([exe, "record", "--pid", str(pid), "--duration", str(max(1, int(seconds))),
                              "--rate", str(rate), "--nonblocking", "--format", "raw", "-o", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def print_cprofile(run: Callable[[], object], sort: str, lines: int = 40) -> None:
+    """``run()`` under cProfile; the ``lines`` top entries by ``sort`` to stdout (the offline
+    cost tools' ``--profile``)."""
+    prof = cProfile.Profile()
+    prof.enable()
+    run()
+    prof.disable()
+    pstats.Stats(prof, stream=sys.stdout).sort_stats(sort).print_stats(lines)

@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import cProfile
 import json
-import pstats
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from load_tests.profile_summary import print_cprofile
 from load_tests.scenes import SceneBank
 
 
@@ -87,11 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.json:
             Path(args.json).write_text(json.dumps(figures, indent=2))
         if args.profile:
-            prof = cProfile.Profile()
-            prof.enable()
-            replay.round()
-            prof.disable()
-            pstats.Stats(prof, stream=sys.stdout).sort_stats(args.profile).print_stats(40)
+            print_cprofile(replay.round, args.profile)
     finally:
         replay.close()
     return 0

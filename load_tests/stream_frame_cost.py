@@ -12,15 +12,14 @@ noisy machine. ``--profile SORT`` adds a cProfile of one more block (e.g. ``cumu
 from __future__ import annotations
 
 import argparse
-import cProfile
 import json
-import pstats
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from load_tests.grpc_stream_client import _proto, frame_message
+from load_tests.profile_summary import print_cprofile
 from load_tests.scenes import SceneBank, StreamScript
 
 
@@ -110,11 +109,7 @@ def main(argv: list[str] | None = None) -> int:
             Path(args.json).write_text(json.dumps(figures, indent=2))
         if args.profile:
             k = replay.history_frames + args.block * args.blocks
-            prof = cProfile.Profile()
-            prof.enable()
-            replay.run(k, k + args.block)
-            prof.disable()
-            pstats.Stats(prof, stream=sys.stdout).sort_stats(args.profile).print_stats(40)
+            print_cprofile(lambda: replay.run(k, k + args.block), args.profile)
     finally:
         replay.close()
     return 0
