@@ -34,7 +34,7 @@ import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, TypeVar
+from typing import Any, Callable, Iterable, Literal, TypeVar
 
 import numpy as np
 from pydantic import ValidationError
@@ -641,11 +641,12 @@ class DataPlane:
         self.require_predictor()
         clock = time.perf_counter()
         resp, kept = await self.submit(self._predict_keeping_request, parse, timeout_s=timeout_s)
-        if kept is not None:
-            self._record_tail_events(resp, kept, (time.perf_counter() - clock) * 1e3)
+        if kept is not None:  # False: a tail event whose request is too large to keep
+            self._record_tail_events(resp, kept or None, (time.perf_counter() - clock) * 1e3)
         return resp
 
-    def _predict_keeping_request(self, parse: Callable[[], PredictRequest]) -> tuple[PredictResponse, Any]:
+    def _predict_keeping_request(self, parse: Callable[[], PredictRequest]
+                                 ) -> tuple[PredictResponse, str | Literal[False] | None]:
         """``predict_sync`` plus, when a target is a tail event, its request as JSON text (``False``
         when too large to keep; None when no target is a tail event)."""
         req, resp = self._forecast(parse)
@@ -656,7 +657,7 @@ class DataPlane:
             return resp, False
         return resp, text
 
-    def _record_tail_events(self, resp: PredictResponse, request_json: str | bool, latency_ms: float) -> None:
+    def _record_tail_events(self, resp: PredictResponse, request_json: str | None, latency_ms: float) -> None:
         norm = self.require_predictor().info.get("metric_normalization")
         for p in resp.predictions:
             if not self.tail_events.wants(p.tail_category):
@@ -666,7 +667,7 @@ class DataPlane:
                 time=time.time(), scene_id=resp.scene_id, agent_id=p.agent_id,
                 tail_index=p.tail_index, tail_index_std=p.tail_index_std, tail_category=p.tail_category,
                 top_metrics=top, latency_ms=round(latency_ms, 3), client=CURRENT_CLIENT.get(),
-                request_json=request_json or None))
+                request_json=request_json))
 
     def predict_sync(self, parse: Callable[[], PredictRequest]) -> PredictResponse:
         """``predict`` without the pool. Raises only ``InvalidRequest`` and ``ServiceError``."""
