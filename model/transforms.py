@@ -378,7 +378,7 @@ class LaneSegments:
         step = np.hypot(*np.diff(points, axis=0).T)
         keep = np.ones(points.shape[0], dtype=bool)
         keep[1:] = (lane[1:] != lane[:-1]) | (step > 1e-6)  # a lane's first point, or a step over 1e-6 m
-        length = polyline_lengths(polylines, *(points[keep], lane[keep]))
+        length = polyline_lengths(polylines, points[keep], lane[keep])
         kept = np.bincount(lane[keep], minlength=n_lanes)
         resampled = np.maximum(np.ceil(length / spacing).astype(np.int64) + 1, 2)
         out = -(-np.maximum(resampled - 1, 1) // (seg_points - 1))  # len(range(0, m, seg_points - 1))
