@@ -31,8 +31,9 @@ Training speed (``factor_gru_input``, eager training only): the GRU's input proj
 ``[e_t ; F_v]`` is ``W_e e_t + W_f F_v``, so it is computed from ``Tf`` step embeddings and ``B*K``
 features instead of ``B*K*Tf`` concatenated rows, and the recurrence runs as a loop over the
 same weights (``factored_gru``). The same function, less work; traces and eval use ``nn.GRU``.
-With ``best_mode_scales`` (eager training only) the scales are ``ModeScales``, computed for the
-mode the loss reads.
+With ``best_mode_decoding`` (eager training only) every mode's locations are computed without
+gradient, to pick the mode the loss reads, and the scale is ``ModeDecoding``: the recurrence and
+heads rerun with gradient for that mode only.
 """
 
 from __future__ import annotations
@@ -81,28 +82,38 @@ def constant_velocity_prior(v0: Tensor, future_steps: int, dt: float) -> Tensor:
     return (v0[:, None, None, :] * steps[None, None, :, None])
 
 
-class ModeScales:
-    """Laplace scales computed on demand for one mode per sample (eager training, the
-    ``best_mode_scales`` lever): the loss reads the best mode's scales only, and no other loss
-    term reads a scale, so the scale head runs over ``B Tf`` rows instead of ``B K Tf`` with the
-    same loss and gradients. ``features [B, K, Tf, D]`` are the decoder GRU's outputs."""
+class ModeDecoding:
+    """The decoder run with gradient on demand, for one mode per sample (eager training, the
+    ``best_mode_decoding`` lever). The loss reads every mode's locations only to pick the
+    best mode (winner-takes-all, detached), and that mode's locations and scales with gradient;
+    no other term reads them. So the forward computes all ``B K`` locations without gradient, and
+    :meth:`select` reruns the recurrence and heads with gradient over the ``B`` chosen rows: the
+    same loss and gradients, with a sixth of the decoder's graph and backward.
 
-    def __init__(self, features: Tensor, head: nn.Module) -> None:
-        self.features, self.head = features, head
+    ``f_v [B, K, D]`` are the decoder's inputs, ``prior [B, 1, Tf, 2]`` the physical prior."""
+
+    def __init__(self, decoder: "MultimodalDecoder", f_v: Tensor, prior: Tensor) -> None:
+        self.decoder, self.f_v, self.prior = decoder, f_v, prior
 
     @property
     def shape(self) -> torch.Size:
-        b, k, tf, _ = self.features.shape
-        return torch.Size((b, k, tf, 2))
+        b, k, _ = self.f_v.shape
+        return torch.Size((b, k, self.decoder.future_steps, 2))
 
-    def select(self, rows: Tensor, modes: Tensor) -> Tensor:
-        """Scales ``[B, Tf, 2]`` of mode ``modes[i]`` of sample ``rows[i]``."""
-        return F.softplus(self.head(self.features[rows, modes])) + MIN_SCALE
+    def select(self, rows: Tensor, modes: Tensor) -> tuple[Tensor, Tensor]:
+        """Locations and scales ``[N, Tf, 2]`` of mode ``modes[i]`` of sample ``rows[i]``."""
+        out = self.decoder.recurrence(self.f_v[rows, modes])  # [N, Tf, D]
+        loc = self.prior[rows, 0] + self.decoder.offsets(out)
+        return loc, self.decoder.scales(out)
 
 
-def select_modes(scale: "Tensor | ModeScales", rows: Tensor, modes: Tensor) -> Tensor:
-    """``scale[rows, modes]`` of a scale tensor ``[B, K, Tf, 2]`` or of ``ModeScales``."""
-    return scale.select(rows, modes) if isinstance(scale, ModeScales) else scale[rows, modes]
+def select_modes(loc: Tensor, scale: "Tensor | ModeDecoding", rows: Tensor,
+                 modes: Tensor) -> tuple[Tensor, Tensor]:
+    """``(loc[rows, modes], scale[rows, modes])`` of ``[B, K, Tf, 2]`` tensors, or the same
+    computed with gradient by ``ModeDecoding``."""
+    if isinstance(scale, ModeDecoding):
+        return scale.select(rows, modes)
+    return loc[rows, modes], scale[rows, modes]
 
 
 class MultimodalDecoder(nn.Module):
@@ -130,7 +141,7 @@ class MultimodalDecoder(nn.Module):
         if self.kinematic_prior == "acceleration":
             self.acceleration_gain = nn.Parameter(damped_acceleration_gain(self.future_steps, self.dt))
         self.factor_gru_input = True  # eager training only: see the module docstring
-        self.best_mode_scales = False  # eager training only, set by the trainer: see ModeScales
+        self.best_mode_decoding = False  # eager training only, set by the trainer: see ModeDecoding
 
     def factored_gru(self, flat: Tensor, h0: Tensor) -> Tensor:
         """``nn.GRU`` over ``[step_embedding[t] ; flat]`` from ``h0``, with the input projection
@@ -153,25 +164,33 @@ class MultimodalDecoder(nn.Module):
     def _eager_training(self) -> bool:
         return self.training and not torch.jit.is_tracing() and not torch.jit.is_scripting()
 
-    def offsets_and_scales(self, f_v: Tensor) -> tuple[Tensor, "Tensor | ModeScales"]:
-        """``F_v [B, K, D]`` -> (offsets ``[B, K, Tf, 2]`` metres from the CV prior, Laplace
-        scales ``[B, K, Tf, 2]`` metres, or ``ModeScales`` with ``best_mode_scales`` in eager
-        training)."""
-        k, tf = self.num_modes, self.future_steps  # ints: constant reshapes in the exported graph
-        flat = f_v.flatten(0, 1)  # [B*K, D]
-        h0 = self.init_state(flat)  # [B*K, D]
+    def recurrence(self, flat: Tensor) -> Tensor:
+        """The GRU over the step embeddings from ``flat [N, D]`` (rows of ``F_v``) -> its outputs
+        ``[N, Tf, D]``."""
+        h0 = self.init_state(flat)  # [N, D]
         if self.factor_gru_input and self._eager_training():
-            out = self.factored_gru(flat, h0)  # [B*K, Tf, D]
-        else:
-            x = torch.cat([self.step_embedding[None].expand(flat.shape[0], tf, self.d_model),
-                           flat[:, None].expand(-1, tf, -1)], -1)
-            out, _ = self.gru(x, h0[None])  # [B*K, Tf, D]
-        velocity_residual = self.offset_head(out).reshape(-1, k, tf, 2)  # [B, K, Tf, 2] m/s
-        offsets = torch.cumsum(velocity_residual, dim=2) * self.dt
-        if self.best_mode_scales and self._eager_training():
-            return offsets, ModeScales(out.reshape(-1, k, tf, self.d_model), self.scale_head)
-        scales = F.softplus(self.scale_head(out)).reshape(-1, k, tf, 2) + MIN_SCALE
-        return offsets, scales
+            return self.factored_gru(flat, h0)
+        tf = self.future_steps  # an int: constant reshapes in the exported graph
+        x = torch.cat([self.step_embedding[None].expand(flat.shape[0], tf, self.d_model),
+                       flat[:, None].expand(-1, tf, -1)], -1)
+        out, _ = self.gru(x, h0[None])
+        return out
+
+    def offsets(self, out: Tensor) -> Tensor:
+        """GRU outputs ``[..., Tf, D]`` -> offsets ``[..., Tf, 2]`` metres from the prior (the
+        integrated velocity residual)."""
+        return torch.cumsum(self.offset_head(out), dim=-2) * self.dt
+
+    def scales(self, out: Tensor) -> Tensor:
+        """GRU outputs ``[..., Tf, D]`` -> Laplace scales ``[..., Tf, 2]`` metres (> 0)."""
+        return F.softplus(self.scale_head(out)) + MIN_SCALE
+
+    def offsets_and_scales(self, f_v: Tensor) -> tuple[Tensor, Tensor]:
+        """``F_v [B, K, D]`` -> (offsets ``[B, K, Tf, 2]`` metres from the prior, Laplace scales
+        ``[B, K, Tf, 2]`` metres)."""
+        k, tf = self.num_modes, self.future_steps  # ints: constant reshapes in the exported graph
+        out = self.recurrence(f_v.flatten(0, 1))  # [B*K, Tf, D]
+        return self.offsets(out).reshape(-1, k, tf, 2), self.scales(out).reshape(-1, k, tf, 2)
 
     def prior(self, v0: Tensor, a0: Tensor) -> Tensor:
         """The physical prior ``[B, 1, Tf, 2]`` the modes are offsets from: constant velocity
@@ -182,8 +201,15 @@ class MultimodalDecoder(nn.Module):
             loc = loc + a0[:, None, None, :] * (t * self.acceleration_gain)[None, None, :, None]
         return loc
 
-    def forward(self, f_v: Tensor, v0: Tensor, a0: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
-        offsets, scale = self.offsets_and_scales(f_v)
-        loc = self.prior(v0, a0) + offsets
+    def forward(self, f_v: Tensor, v0: Tensor, a0: Tensor
+                ) -> tuple[Tensor, "Tensor | ModeDecoding", Tensor, Tensor]:
+        prior = self.prior(v0, a0)
         logits = self.mode_head(f_v)[..., 0]
-        return loc, scale, logits, torch.softmax(logits, dim=-1)
+        prob = torch.softmax(logits, dim=-1)
+        if self.best_mode_decoding and self._eager_training():
+            with torch.no_grad():
+                out = self.recurrence(f_v.flatten(0, 1))  # [B*K, Tf, D]
+                loc = prior + self.offsets(out).reshape(-1, self.num_modes, self.future_steps, 2)
+            return loc, ModeDecoding(self, f_v, prior), logits, prob
+        offsets, scale = self.offsets_and_scales(f_v)
+        return prior + offsets, scale, logits, prob

@@ -191,8 +191,7 @@ def saml_loss(out: "SAMLOutput", fut: Tensor, fut_mask: Tensor, cfg: SAMLConfig,
     mode_ade = masked_mode_ade(out.loc, fut, mask)  # [B, K]
     best_mode = mode_ade.argmin(dim=-1)  # [B]
     rows = torch.arange(best_mode.shape[0], device=best_mode.device)
-    best_loc = out.loc[rows, best_mode]  # [B, Tf, 2]
-    best_scale = select_modes(out.scale, rows, best_mode)
+    best_loc, best_scale = select_modes(out.loc, out.scale, rows, best_mode)  # [B, Tf, 2] each
     if cfg.reg_loss == "laplace_nll":
         reg = laplace_nll(best_loc, best_scale, fut, mask).mean()
     elif cfg.reg_loss == "mse_laplace":

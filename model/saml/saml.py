@@ -33,7 +33,7 @@ from torch import Tensor, nn
 
 from model.config import SAMLConfig
 from model.lane_sharing import gather_shared_shapes
-from model.saml.decoder import ModeScales, MultimodalDecoder, recent_acceleration
+from model.saml.decoder import ModeDecoding, MultimodalDecoder, recent_acceleration
 from model.saml.encoder import InteractionAwareEncoder, PlainGRUEncoder
 from model.saml.meta_memory import MemoryOutput, MetaMemory
 from model.saml.tail_metrics import NUM_INTRINSIC, MetricNormalizer, TailMetrics
@@ -46,9 +46,10 @@ class SAMLOutput:
     """Everything one forward pass produces (target frame, metres).
 
     Attributes:
-        loc: ``[B, K, Tf, 2]`` Laplace locations.
-        scale: ``[B, K, Tf, 2]`` Laplace scales (> 0); ``ModeScales`` (the best mode's on demand)
-            in eager training with the decoder's ``best_mode_scales`` lever.
+        loc: ``[B, K, Tf, 2]`` Laplace locations (without gradient in eager training with the
+            decoder's ``best_mode_decoding`` lever).
+        scale: ``[B, K, Tf, 2]`` Laplace scales (> 0); with that lever, ``ModeDecoding``, which
+            computes the best mode's locations and scales with gradient on demand.
         logits: ``[B, K]`` mode logits.
         prob: ``[B, K]`` mode probabilities (softmax of ``logits``).
         ti: ``[B]`` Tail Index (posterior mean in eval, one posterior sample in training).
@@ -68,7 +69,7 @@ class SAMLOutput:
     """
 
     loc: Tensor
-    scale: "Tensor | ModeScales"
+    scale: "Tensor | ModeDecoding"
     logits: Tensor
     prob: Tensor
     ti: Tensor

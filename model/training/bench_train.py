@@ -42,7 +42,7 @@ from model.training.trainer import STAGES, TrainConfig, build_training
 
 
 LEVERS = ("precompute_tail_metrics", "trim_padding", "share_lanes", "skip_padded_rows",
-          "factor_gru_input", "best_mode_scales")
+          "factor_gru_input", "best_mode_decoding")
 
 
 def run_bench_train(data: list[str], profile: str, batch_size: int | None = None, steps: int = 10,
@@ -109,7 +109,7 @@ def run_bench_train(data: list[str], profile: str, batch_size: int | None = None
 
 
 # levers that are attributes of the model's modules: switchable between steps of one run
-AB_LEVERS = {"factor_gru_input": "decoder", "best_mode_scales": "decoder", "skip_padded_rows": "encoder"}
+AB_LEVERS = {"factor_gru_input": "decoder", "best_mode_decoding": "decoder", "skip_padded_rows": "encoder"}
 
 
 def run_ab(data: list[str], profile: str, lever: str, pairs: int = 30, batch_size: int | None = None,

@@ -80,7 +80,7 @@ class TrainConfig:
     share_lanes: bool = True  # each distinct lane segment of a batch encoded once
     skip_padded_rows: bool = True  # the neighbour and lane GRUs run over existing rows only
     factor_gru_input: bool = True  # the decoder GRU's input projection split (step / F_v halves)
-    best_mode_scales: bool = True  # the Laplace scale head runs for the best mode only (one process)
+    best_mode_decoding: bool = True  # the decoder runs with gradient for the best mode only (one process)
     group_by_size: bool = False  # batches of scenes with similar neighbour counts (less padding)
     # after the schedule: refit the mode head of best.pt on frozen features (0: off); see
     # model.training.mode_head_refit
@@ -393,9 +393,9 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     cfg, net = _build_model(tc)
     net.encoder.skip_padded_rows = tc.skip_padded_rows
     net.decoder.factor_gru_input = tc.factor_gru_input
-    # the loss runs the scale head after the forward: DistributedDataParallel's gradient hooks
-    # only allow parameters used inside it, so the lever is single-process only
-    net.decoder.best_mode_scales = tc.best_mode_scales and world == 1
+    # the loss runs the decoder's best mode after the forward: DistributedDataParallel's gradient
+    # hooks only allow parameters used inside it, so the lever is single-process only
+    net.decoder.best_mode_decoding = tc.best_mode_decoding and world == 1
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     steps_per_epoch = max(1, len(train_ds) // (batch_size * world))
     total_steps = tc.max_steps or steps_per_epoch * tc.epochs

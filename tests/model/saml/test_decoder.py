@@ -4,7 +4,7 @@ import torch
 from model.config import SAMLConfig
 from model.saml.decoder import (
     MIN_SCALE,
-    ModeScales,
+    ModeDecoding,
     MultimodalDecoder,
     constant_velocity_prior,
     damped_acceleration_gain,
@@ -136,26 +136,38 @@ def test_the_acceleration_gains_are_learned():
     assert dec.acceleration_gain.grad is not None and dec.acceleration_gain.grad.abs().sum() > 0
 
 
-def test_best_mode_scales_give_the_same_loss_and_gradients():
-    """The training lever computes the Laplace scales of the mode the loss reads only; the loss
-    and every gradient are those of the full ``[B, K, Tf, 2]`` scales indexed the same way."""
-    dec = _decoder(8).double().train()
+def test_best_mode_decoding_gives_the_same_loss_and_gradients():
+    """The training lever decodes every mode without gradient and reruns the best one with it;
+    the winner-takes-all loss and every gradient (F_v, the GRU, both heads, the acceleration
+    gains) are those of the full ``[B, K, Tf, 2]`` outputs indexed the same way."""
+    from model.saml.losses import laplace_nll, masked_mode_ade
+
+    dec = _decoder(8, kinematic_prior="acceleration").double().train()
     f_v = torch.randn(4, 6, 64, dtype=torch.float64, requires_grad=True)
-    rows, modes = torch.arange(4), torch.tensor([0, 5, 2, 2])
+    v0, a0 = torch.randn(4, 2, dtype=torch.float64) * 5, torch.randn(4, 2, dtype=torch.float64)
+    fut = torch.randn(4, 25, 2, dtype=torch.float64) * 3
+    mask = torch.ones(4, 25, dtype=torch.float64)
+    rows = torch.arange(4)
     results = []
     for lazy in (True, False):
-        dec.best_mode_scales = lazy
-        offsets, scales = dec.offsets_and_scales(f_v)
-        assert isinstance(scales, ModeScales) == lazy and tuple(scales.shape) == (4, 6, 25, 2)
-        best = select_modes(scales, rows, modes)
-        loss = (torch.log(best) + offsets[rows, modes].abs() / best).sum()
-        results.append((best, torch.autograd.grad(loss, [f_v, *dec.parameters()], allow_unused=True)))
-    (s1, g1), (s2, g2) = results
-    torch.testing.assert_close(s1, s2, rtol=0, atol=1e-12)
+        dec.best_mode_decoding = lazy
+        loc, scale, _, _ = dec(f_v, v0, a0)
+        assert isinstance(scale, ModeDecoding) == lazy and tuple(scale.shape) == (4, 6, 25, 2)
+        assert loc.requires_grad != lazy
+        modes = masked_mode_ade(loc, fut, mask).argmin(-1)
+        best_loc, best_scale = select_modes(loc, scale, rows, modes)
+        loss = laplace_nll(best_loc, best_scale, fut, mask).mean()
+        grads = torch.autograd.grad(loss, [f_v, *dec.parameters()], allow_unused=True)
+        results.append((loc.detach(), modes, loss.detach(), grads))
+    (loc1, m1, l1, g1), (loc2, m2, l2, g2) = results
+    torch.testing.assert_close(loc1, loc2, rtol=0, atol=1e-12)
+    assert torch.equal(m1, m2)
+    torch.testing.assert_close(l1, l2, rtol=0, atol=1e-12)
     for a, b in zip(g1, g2):
         assert (a is None) == (b is None)
         if a is not None:
             torch.testing.assert_close(a, b, rtol=1e-10, atol=1e-10)
     dec.eval()
-    dec.best_mode_scales = True
-    assert isinstance(dec.offsets_and_scales(f_v)[1], torch.Tensor)  # eval and exports: full scales
+    dec.best_mode_decoding = True
+    loc, scale, _, _ = dec(f_v, v0, a0)
+    assert isinstance(scale, torch.Tensor) and loc.requires_grad  # eval and exports: full outputs

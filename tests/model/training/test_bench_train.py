@@ -73,9 +73,9 @@ def test_ab_alternates_a_module_lever_and_reports_both_medians(tmp_path):
     from model.training.bench_train import run_ab
 
     shards = write_synthetic_shards(tmp_path / "sim", n=80)
-    res = run_ab([f"sim:{shards}"], "highway", "best_mode_scales", pairs=3, batch_size=8, threads=1,
+    res = run_ab([f"sim:{shards}"], "highway", "best_mode_decoding", pairs=3, batch_size=8, threads=1,
                  json_out=str(tmp_path / "ab.json"), model_overrides=SMALL_MODEL, distinct_batches=2, warmup_pairs=1)
     assert json.loads((tmp_path / "ab.json").read_text()) == res
-    assert res["lever"] == "best_mode_scales" and res["pairs"] == 3 and res["batch_size"] == 8
+    assert res["lever"] == "best_mode_decoding" and res["pairs"] == 3 and res["batch_size"] == 8
     assert res["step_ms_on"] > 0 and res["step_ms_off"] > 0
     assert abs(res["speedup"] - res["step_ms_off"] / res["step_ms_on"]) < 0.01  # from unrounded medians
