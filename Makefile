@@ -134,7 +134,7 @@ checkpoint-highway-ngsim: setup
 # [tool.mypy]), then the suite. pytest exits 5 when it collects no
 # test (e.g. a -k filter matching nothing): say so, exit 0.
 test: setup
-	$(BIN)/ruff check model service load_tests tests tools
+	$(BIN)/ruff check model service bench load_tests tests tools
 	$(BIN)/mypy
 	@$(BIN)/python -m pytest -q tests $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "pytest collected no tests"; exit 0; fi; exit $$rc

@@ -13,8 +13,8 @@ Commands::
     saml plot     --checkpoint CKPT --data SOURCE:PATH --out DIR
     saml ablate   --data SOURCE:PATH --profile P --epochs E --out DIR
     saml export   --checkpoint CKPT --format onnx|torchscript --out FILE
-    saml bench model --checkpoint CKPT [--json OUT]
-    saml bench train --data SOURCE:PATH --profile P [--batch-size B] [--steps N] [--json OUT]
+
+(``saml bench ...`` is the ``bench`` package's, ``saml serve`` the service's: ``service.cli``.)
 """
 
 from __future__ import annotations
@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Callable
 
 from model.config import PROFILES, get_profile
-from model.inference.device import DEVICES
 
 Command = Callable[[argparse.Namespace], int]
 
@@ -213,40 +212,6 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_bench_model(args: argparse.Namespace) -> int:
-    from model.export.bench import run_bench
-    from model.inference.device import DeviceUnavailable
-
-    try:
-        run_bench(args.checkpoint, args.json, runs=args.runs, warmup=args.warmup, threads=args.threads,
-                  scene=args.scene, export_dir=args.export_dir, device=args.device)
-    except DeviceUnavailable as e:
-        print(f"saml bench model: error: {e}", file=sys.stderr)
-        return 2
-    return 0
-
-
-def add_bench_commands(sub: argparse._SubParsersAction) -> argparse._SubParsersAction:
-    bench = sub.add_parser("bench", help="latency and throughput figures")
-    bsub = bench.add_subparsers(dest="bench_command", required=True)
-    bm = bsub.add_parser("model", help="p50/p99 model latency per backend at batch 1, 8, 32")
-    bm.add_argument("--checkpoint", default="models/highway/model.pt")
-    bm.add_argument("--json", help="write the figures here")
-    bm.add_argument("--runs", type=int, default=200)
-    bm.add_argument("--warmup", type=int, default=30)
-    bm.add_argument("--threads", type=int, default=1, help="intra-op threads per backend (default 1)")
-    bm.add_argument("--scene", help="SOURCE:PATH of shards: benchmark its densest test window instead")
-    bm.add_argument("--device", choices=DEVICES, default="cpu",
-                    help="cuda: ONNX Runtime's CUDA provider (TensorRT's where installed), TorchScript and "
-                         "eager PyTorch on the GPU (default cpu)")
-    bm.add_argument("--export-dir", help="keep the exported files here and reuse them while the checkpoint "
-                                         "and the code commit are the same")
-    bm.set_defaults(func=cmd_bench_model)
-    from model.training.bench_train import add_bench_train_command
-    add_bench_train_command(bsub)
-    return bsub
-
-
 def add_training_commands(sub: argparse._SubParsersAction) -> None:
     from model.config import ABLATIONS
 
@@ -335,7 +300,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_data_commands(sub)
     add_training_commands(sub)
-    add_bench_commands(sub)
     return p
 
 

@@ -5,15 +5,12 @@
 [--auth-token-file F] [--rate-limit RPS [--rate-burst N]] [limits, threads, ...]``; every flag has an
 environment variable ``SAML_<NAME>`` (flags win).
 
-``saml bench service [--checkpoint CKPT | --model FILE] [--data SHARDS] [--duration 20]
-[--rest-rate 100] [--streams 32] [--json OUT]``: starts ``saml serve`` on loopback and runs the
-open-loop REST and gRPC streaming load against it (``load_tests.bench_service``).
+``saml bench model | train | service``: the ``bench`` package's benchmarks (``bench.cli``).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -222,55 +219,31 @@ def with_exported_checkpoint(settings: "ServiceSettings") -> "ServiceSettings":
     return settings.model_copy(update={"model": exported, "checkpoint": None})
 
 
-def _subcommands(parser: argparse.ArgumentParser) -> argparse._SubParsersAction:
-    return next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-
-
-def _load_tests_available() -> bool:
-    """``load_tests`` importable: installed, or beside ``service/`` in a source checkout."""
-    if importlib.util.find_spec("load_tests") is not None:
-        return True
-    checkout = Path(__file__).resolve().parents[1]
-    if (checkout / "load_tests" / "bench_service.py").is_file():
-        sys.path.append(str(checkout))
-        return True
-    return False
-
-
-def add_bench_service_command(sub: argparse._SubParsersAction) -> None:
-    """``saml bench service`` under the model's ``bench`` command."""
-    bsub = _subcommands(sub.choices["bench"])
-    bs = bsub.add_parser("service", help="REST and gRPC streaming load against a saml serve started on loopback",
-                         description="Starts `saml serve` on free loopback ports, runs the open-loop REST client "
-                                     "and the open-loop gRPC streaming client for a fixed time each, and prints "
-                                     "the client's latency beside the server's histograms.")
-    if _load_tests_available():
-        from load_tests.bench_args import add_arguments
-
-        add_arguments(bs)
-    bs.set_defaults(func=cmd_bench_service)
-
-
-def cmd_bench_service(args: argparse.Namespace) -> int:
-    if not _load_tests_available():
-        print("saml bench service: error: the load_tests package is not installed (run it from a source "
-              "checkout: pip install -e .)", file=sys.stderr)
-        return 2
-    from load_tests.bench_service import run_from_args
-
+def _add_bench_commands(sub: argparse._SubParsersAction) -> None:
+    """``saml bench ...`` from the ``bench`` package, where it is installed (a source checkout,
+    ``pip install -e .``); the serving image has no benchmarks, and says so."""
     try:
-        return run_from_args(args)
-    except RuntimeError as e:  # the server did not start or get ready (its log is in the message)
-        print(f"saml bench service: error: {e}", file=sys.stderr)
-        return 2
+        from bench.cli import add_bench_commands
+    except ImportError:
+        bench = sub.add_parser("bench", help="latency and throughput figures (needs a source checkout)")
+        bench.add_argument("arguments", nargs=argparse.REMAINDER)
+        bench.set_defaults(func=_bench_missing)
+        return
+    add_bench_commands(sub)
+
+
+def _bench_missing(args: argparse.Namespace) -> int:
+    print("saml bench: error: the bench package is not installed here (the serving image has no "
+          "benchmarks); run it from a source checkout after `pip install -e .`", file=sys.stderr)
+    return 2
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """``model.cli.build_parser()`` plus ``serve`` and ``bench service``."""
+    """``model.cli.build_parser()`` plus ``serve`` and ``bench``."""
     parser = build_model_parser()
-    sub = _subcommands(parser)
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     add_serve_command(sub)
-    add_bench_service_command(sub)
+    _add_bench_commands(sub)
     return parser
 
 

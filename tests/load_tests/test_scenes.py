@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from load_tests.bench_args import SIZE_NAMES
+from bench.service_args import SIZE_NAMES
 from load_tests.scenes import SIZES, SceneBank, StreamScript, request_of, window_scene
 from model.config import get_profile
 from model.data.shards import ShardDataset

@@ -100,3 +100,26 @@ def test_console_script_points_here():
 
     pyproject = tomllib.loads((Path(__file__).resolve().parents[2] / "pyproject.toml").read_text())
     assert pyproject["project"]["scripts"]["saml"] == "service.cli:main"
+
+
+def test_saml_bench_without_the_bench_package_says_what_is_missing(monkeypatch, capsys):
+    """The serving image installs model/ and service/ only: ``saml bench`` exits 2 and names the
+    missing package instead of failing to build the parser."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "bench.cli", None)  # import fails as if not installed
+    assert main(["bench", "model", "--checkpoint", "x.pt"]) == 2
+    assert "bench package is not installed" in capsys.readouterr().err
+    assert build_parser().parse_args(["serve", "--model", "m.onnx"]).command == "serve"
+
+
+def test_the_wheel_ships_the_code_packages_and_no_checkpoints():
+    import tomllib
+    from pathlib import Path
+
+    from setuptools import find_namespace_packages
+
+    root = Path(__file__).resolve().parents[2]
+    find = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    tops = {p.split(".")[0] for p in find_namespace_packages(str(root), include=find["include"])}
+    assert tops == {"model", "service", "bench", "load_tests"}

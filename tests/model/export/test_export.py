@@ -236,7 +236,7 @@ def test_backends_match_eager_on_simulated_windows(predictors, sumo_windows, bac
 
 
 def test_node_counts_cover_every_graph_and_the_cache_saves_the_lane_encoder(trained):
-    from model.export.bench import onnx_node_counts
+    from bench.model import onnx_node_counts
 
     root, _ = trained
     counts = onnx_node_counts(str(root / "m.onnx"))
@@ -251,7 +251,7 @@ def test_shipped_checkpoints_meet_the_parity_bounds(tmp_path, model_dir):
     between backends (fusion weights from float32 KL sums over thousands of weights)."""
     from pathlib import Path
 
-    from model.export.bench import typical_scene
+    from bench.model import typical_scene
     from model.transforms import build_sample
 
     ckpt = Path(__file__).resolve().parents[3] / "models" / model_dir / "model.pt"
@@ -270,7 +270,7 @@ def test_shipped_checkpoints_meet_the_parity_bounds(tmp_path, model_dir):
 def test_bench_reuses_an_export_only_from_the_same_checkpoint_and_code(trained, tmp_path):
     import json
 
-    from model.export.bench import _export_is_current
+    from bench.model import _export_is_current
 
     root, ckpt = trained
     assert _export_is_current(str(root / "m.onnx"), str(ckpt))

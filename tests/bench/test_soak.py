@@ -1,4 +1,4 @@
-"""The soak's memory arithmetic (the soak itself is optional: ``python -m load_tests.soak``)."""
+"""The soak's memory arithmetic (the soak itself is optional: ``python -m bench.soak``)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import os
 import pytest
 
 from load_tests.server_process import rss_bytes
-from load_tests.soak import growth_sentence, main, rss_growth
+from bench.soak import growth_sentence, main, rss_growth
 
 MIB = 2**20
 

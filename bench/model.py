@@ -184,7 +184,7 @@ def run_bench(checkpoint: str, out_json: str | None = None, runs: int = 200, war
                 export(checkpoint, b, paths[b])
     results = {}
     for b in backends:
-        cmd = [sys.executable, "-m", "model.export.bench", "--worker", b, "--model", paths[b],
+        cmd = [sys.executable, "-m", "bench.model", "--worker", b, "--model", paths[b],
                "--runs", str(runs), "--warmup", str(warmup), "--threads", str(threads), "--device", device]
         if scene:
             cmd += ["--scene", scene]
@@ -238,7 +238,7 @@ def format_report(r: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m model.export.bench")
+    ap = argparse.ArgumentParser(prog="python -m bench.model")
     ap.add_argument("--worker", choices=list(BACKEND_FILES), required=True)
     ap.add_argument("--model", required=True)
     ap.add_argument("--runs", type=int, default=200)

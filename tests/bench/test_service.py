@@ -7,8 +7,9 @@ import json
 
 import pytest
 
-from load_tests.bench_service import GOALS, table
-from service.cli import build_parser, cmd_bench_service, main
+from bench.service import GOALS, table
+from bench.cli import cmd_bench_service
+from service.cli import build_parser, main
 
 
 def test_bench_service_is_a_bench_subcommand():

@@ -3,7 +3,7 @@ against a ``saml serve`` child process, sampling the server's resident memory; t
 how much it grew after the warm-up (a leak shows as a steady slope), in MiB and as a percentage of
 the post-warm-up RSS, against a goal (``--max-growth-pct``, default under 5 %).
 
-    python -m load_tests.soak --minutes 10 --checkpoint models/highway/model.pt --data data/sim-highway \\
+    python -m bench.soak --minutes 10 --checkpoint models/highway/model.pt --data data/sim-highway \\
         --json soak.json --markdown soak.md
 
 The load runs in segments of ``--segment`` seconds; streams are reopened every segment (as
@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from load_tests.bench_service import BenchConfig
+from bench.service import BenchConfig
 from load_tests.grpc_stream_client import StreamLoadConfig, run_stream_load
 from load_tests.report import markdown_table, summarize
 from load_tests.rest_client import RestLoadConfig, run_rest_load
@@ -101,7 +101,7 @@ async def _soak(server: ServerProcess, bank: SceneBank, args: argparse.Namespace
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m load_tests.soak", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m bench.soak", description=__doc__.split("\n\n")[0])
     p.add_argument("--minutes", type=float, required=True, help=f"soak length (at most {MAX_MINUTES:.0f})")
     p.add_argument("--warmup-minutes", type=float, default=1.0, help="RSS growth is measured after this")
     p.add_argument("--segment", type=float, default=60.0, help="seconds per load segment (default 60)")

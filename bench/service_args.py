@@ -1,4 +1,4 @@
-"""The flags of ``saml bench service`` / ``python -m load_tests.bench_service`` (no heavy imports,
+"""The flags of ``saml bench service`` / ``python -m bench.service`` (no heavy imports,
 so building the ``saml`` parser stays fast)."""
 
 from __future__ import annotations

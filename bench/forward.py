@@ -1,13 +1,13 @@
 """Eager forward latency and parameter counts of SAML on the typical scene.
 
-Typical scene (SPEC section 6, ``model.export.bench.typical_scene``, the one ``saml bench model``
+Typical scene (SPEC section 6, ``bench.model.typical_scene``, the one ``saml bench model``
 times): 1 target, 32 neighbours, 64 lanes x 20 points, highway profile, K = 6, batch 1, padded
 with ``build_sample`` / ``collate`` (the real input path). Reports the median and p90 of
 ``--runs`` timed forwards after ``--warmup`` untimed ones, with the default ``torch`` thread
 count unless ``--threads`` is given, with and without a cached lane encoding and with Monte Carlo
 TI samples.
 
-    python -m model.export.bench_forward [--runs 200] [--warmup 20] [--threads N]
+    python -m bench.forward [--runs 200] [--warmup 20] [--threads N]
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import Callable
 import torch
 
 from model.config import ABLATIONS, SAMLConfig
-from model.export.bench import typical_scene
+from bench.model import typical_scene
 from model.transforms import build_sample, collate
 
 

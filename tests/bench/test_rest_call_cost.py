@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from load_tests.rest_call_cost import CallReplay, main
+from bench.rest_call_cost import CallReplay, main
 
 
 def test_calls_are_answered_and_timed_per_round(tiny_checkpoint, scene_shards, tmp_path, capsys):

@@ -1,6 +1,6 @@
 """The server's CPU per ``POST /predict`` call, offline: no sockets, no HTTP, one thread.
 
-``python -m load_tests.rest_call_cost --model data/export/highway.onnx --data data/sim-highway``
+``python -m bench.rest_call_cost --model data/export/highway.onnx --data data/sim-highway``
 sends the bodies the REST load client would send (``SceneBank.bodies``) through what the
 ``/predict`` route does after reading the body: parse and validate (``PredictRequest``), the data
 plane's checks, scene, forecast and tail-event bookkeeping (``DataPlane.predict``, here without the
@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from load_tests.profile_summary import print_cprofile
+from bench.profile_summary import print_cprofile
 from load_tests.scenes import SceneBank
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from load_tests.profile_summary import stack_stage, summarize_raw
+from bench.profile_summary import stack_stage, summarize_raw
 
 PREDICT = ("_bootstrap (threading.py:995);run (concurrent/futures/thread.py:58);"
            "predict_sync (/work/main/service/dataplane.py:380);run (/work/main/service/dataplane.py:405);"

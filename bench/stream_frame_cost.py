@@ -1,6 +1,6 @@
 """The server's CPU per stream frame, offline: no sockets, no event loop, one thread.
 
-``python -m load_tests.stream_frame_cost --model data/export/highway.onnx --data data/sim-highway``
+``python -m bench.stream_frame_cost --model data/export/highway.onnx --data data/sim-highway``
 replays the frames the gRPC stream client would send (``StreamScript``, encoded as
 ``saml.v1.Frame``) through what ``StreamPredict`` does with each one: parse the bytes, ingest and
 forecast (``process_frame``, over a real ``DataPlane``), build and encode the ``FrameResult``.
@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from load_tests.grpc_stream_client import _proto, frame_message
-from load_tests.profile_summary import print_cprofile
+from bench.profile_summary import print_cprofile
 from load_tests.scenes import SceneBank, StreamScript
 
 

@@ -27,7 +27,6 @@ medians see the same data and the same moment of a machine whose speed drifts be
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import platform
@@ -38,11 +37,10 @@ from typing import Any
 import numpy as np
 import torch
 
+from bench.train_args import AB_LEVERS, LEVERS
 from model.training.trainer import STAGES, TrainConfig, build_training
 
 
-LEVERS = ("precompute_tail_metrics", "trim_padding", "share_lanes", "skip_padded_rows",
-          "factor_gru_input", "best_mode_decoding")
 
 
 def run_bench_train(data: list[str], profile: str, batch_size: int | None = None, steps: int = 10,
@@ -108,8 +106,6 @@ def run_bench_train(data: list[str], profile: str, batch_size: int | None = None
     return result
 
 
-# levers that are attributes of the model's modules: switchable between steps of one run
-AB_LEVERS = {"factor_gru_input": "decoder", "best_mode_decoding": "decoder", "skip_padded_rows": "encoder"}
 
 
 def run_ab(data: list[str], profile: str, lever: str, pairs: int = 30, batch_size: int | None = None,
@@ -147,39 +143,3 @@ def run_ab(data: list[str], profile: str, lever: str, pairs: int = 30, batch_siz
         Path(json_out).parent.mkdir(parents=True, exist_ok=True)
         Path(json_out).write_text(json.dumps(result, indent=2) + "\n")
     return result
-
-
-def add_bench_train_command(bsub: argparse._SubParsersAction) -> None:
-    from model.config import PROFILES
-
-    bt = bsub.add_parser("train", help="training throughput (samples/s) and per-stage step time")
-    bt.add_argument("--data", action="append", required=True, help="SOURCE:PATH (repeatable)")
-    bt.add_argument("--profile", choices=sorted(PROFILES), required=True)
-    bt.add_argument("--batch-size", type=int, help="default: the profile's (256 highway, 32 urban)")
-    bt.add_argument("--steps", type=int, default=10, help="timed steps (default 10)")
-    bt.add_argument("--warmup", type=int, default=2, help="untimed steps first (default 2)")
-    bt.add_argument("--threads", type=int, help="torch intra-op threads (default: torch's)")
-    bt.add_argument("--without", action="append", default=[], choices=LEVERS,
-                    help="turn a training-speed lever off (repeatable), to measure what it gives")
-    bt.add_argument("--ab", choices=sorted(AB_LEVERS),
-                    help="instead: this lever on and off at alternate steps of one run, on the same batches")
-    bt.add_argument("--pairs", type=int, default=30, help="--ab: timed on/off step pairs (default 30)")
-    bt.add_argument("--workers", type=int, default=0,
-                    help="DataLoader worker processes (default 0: batches built on the training thread)")
-    bt.add_argument("--group-by-size", action="store_true",
-                    help="batches of scenes with similar neighbour counts (off in saml train)")
-    bt.add_argument("--model-config", help="JSON of SAMLConfig overrides")
-    bt.add_argument("--json", help="write the figures here")
-    bt.set_defaults(func=_cmd)
-
-
-def _cmd(args: argparse.Namespace) -> int:
-    overrides = json.loads(args.model_config) if args.model_config else {}
-    if args.ab:
-        run_ab(args.data, args.profile, args.ab, args.pairs, args.batch_size, args.threads, json_out=args.json,
-               model_overrides=overrides)
-        return 0
-    run_bench_train(args.data, args.profile, args.batch_size, args.steps, args.warmup, args.threads,
-                    json_out=args.json, model_overrides=overrides, without=tuple(args.without),
-                    workers=args.workers, group_by_size=args.group_by_size)
-    return 0

@@ -2,7 +2,7 @@
 with fixed shapes, against the dynamic-axes export of `saml export` (given as argv[1], default
 /tmp/bench_hw/model.onnx from `saml bench model --export-dir /tmp/bench_hw`).
 
-    python -m model.export.bench_shapes [path/to/model.onnx]
+    python -m bench.shapes [path/to/model.onnx]
 """
 import sys
 import tempfile
@@ -15,7 +15,7 @@ import onnxruntime as ort
 import torch
 
 from model.export import graphs
-from model.export.bench import typical_scene
+from bench.model import typical_scene
 from model.inference.checkpoint import load_checkpoint
 from model.inference.predictor import batch_inputs
 from model.transforms import build_sample, collate

@@ -3,7 +3,7 @@ open-loop REST client and then the open-loop gRPC streaming client for a fixed t
 print the client's latency beside the server's own (its Prometheus histograms, scraped at the
 end of the warm-up and after the run) with the goals of SPEC §6.
 
-    python -m load_tests.bench_service --checkpoint models/highway/model.pt --data data/sim-highway \\
+    python -m bench.service --checkpoint models/highway/model.pt --data data/sim-highway \\
         --duration 20 --json bench.json
 
 ``--json OUT`` writes ``{"rest": {"rps", "p50_ms", "p99_ms", "errors", ...}, "grpc_stream":
@@ -32,9 +32,9 @@ from typing import Any, Awaitable, Callable
 
 import httpx
 
-from load_tests.bench_args import DEFAULT_CHECKPOINT, DEFAULT_DATA, TOOLS, add_arguments
+from bench.service_args import DEFAULT_CHECKPOINT, DEFAULT_DATA, TOOLS, add_arguments
 from load_tests.grpc_stream_client import StreamLoadConfig, run_stream_load
-from load_tests.profile_summary import start_recording, summarize_raw
+from bench.profile_summary import start_recording, summarize_raw
 from load_tests.report import RunRecord, markdown_table, summarize, write_raw_csv
 from load_tests.rest_client import RestLoadConfig, run_rest_load
 from load_tests.scenes import SIZES, SceneBank
@@ -326,7 +326,7 @@ def run_from_args(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m load_tests.bench_service", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m bench.service", description=__doc__.split("\n\n")[0])
     add_arguments(p)
     args = p.parse_args(argv)
     try:

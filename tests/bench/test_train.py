@@ -3,7 +3,7 @@ from dataclasses import replace
 
 import torch
 
-from model.training.bench_train import run_bench_train
+from bench.train import run_bench_train
 from model.training.trainer import TrainConfig, build_training, collate_trimmed
 from model.saml.losses import saml_loss
 from model.transforms import collate
@@ -70,7 +70,7 @@ def test_size_grouped_batches_visit_every_row_once_and_pad_less(tmp_path):
 
 
 def test_ab_alternates_a_module_lever_and_reports_both_medians(tmp_path):
-    from model.training.bench_train import run_ab
+    from bench.train import run_ab
 
     shards = write_synthetic_shards(tmp_path / "sim", n=80)
     res = run_ab([f"sim:{shards}"], "highway", "best_mode_decoding", pairs=3, batch_size=8, threads=1,

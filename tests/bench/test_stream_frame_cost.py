@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from load_tests.stream_frame_cost import main
+from bench.stream_frame_cost import main
 
 
 def test_frames_are_forecast_and_timed_per_block(tiny_checkpoint, scene_shards, tmp_path, capsys):
