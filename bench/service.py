@@ -70,6 +70,7 @@ class BenchConfig:
     max_pending: int | None = None
     stream_max_backlog: int | None = None
     batch_wait_ms: float | None = None
+    stream_batch_max_frames: int | None = None
     planner_hz: float = 10.0
     server_cpus: tuple[int, ...] | None = None
     client_cpus: tuple[int, ...] | None = None
@@ -120,7 +121,8 @@ class BenchConfig:
             threads = len(self.server_cpus)
         for flag, value in (("--workers", self.workers), ("--intra-op-threads", threads),
                             ("--max-pending", self.max_pending), ("--stream-max-backlog", self.stream_max_backlog),
-                            ("--batch-wait-ms", self.batch_wait_ms)):
+                            ("--batch-wait-ms", self.batch_wait_ms),
+                            ("--stream-batch-max-frames", self.stream_batch_max_frames)):
             if value is not None:
                 args += [flag, str(value)]
         return [*args, "--log-level", "info", *self.extra_serve_args]
@@ -303,7 +305,8 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
         arrival=args.arrival, streams=args.streams, stream_hz=args.stream_hz, stream_size=args.stream_size,
         phase=args.phase, tools=(args.only,) if args.only else TOOLS, workers=args.workers,
         intra_op_threads=args.intra_op_threads, max_pending=args.max_pending,
-        stream_max_backlog=args.stream_max_backlog, batch_wait_ms=args.batch_wait_ms, planner_hz=args.planner_hz,
+        stream_max_backlog=args.stream_max_backlog, batch_wait_ms=args.batch_wait_ms,
+        stream_batch_max_frames=args.stream_batch_max_frames, planner_hz=args.planner_hz,
         server_cpus=args.server_cpus, client_cpus=args.client_cpus, profile_dir=args.profile_server,
         raw_dir=args.raw_dir)
 

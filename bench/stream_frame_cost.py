@@ -1,6 +1,6 @@
 """The server's CPU per stream frame, offline: no sockets, no event loop, one thread.
 
-``python -m bench.stream_frame_cost --model data/export/highway.onnx --data data/sim-highway``
+``python -m bench.stream_frame_cost --model data/export/highway.onnx --data data/sim-highway [--batch N]``
 replays the frames the gRPC stream client would send (``StreamScript``, encoded as
 ``saml.v1.Frame``) through what ``StreamPredict`` does with each one: parse the bytes, ingest and
 forecast (``process_frame``, over a real ``DataPlane``), build and encode the ``FrameResult``.
@@ -49,26 +49,32 @@ class FrameReplay:
         self.states = [StreamState(self.dataplane.profile, settings) for _ in range(streams)]
         self.parse = lenient_parser(pb.Frame)
 
-    def run(self, first: int, last: int) -> int:
-        """Frames ``first..last-1`` of every stream; returns how many were answered with forecasts."""
+    def run(self, first: int, last: int, batch: int = 1) -> int:
+        """Frames ``first..last-1`` of every stream, ``batch`` streams' frames of one moment per
+        ``process_frames`` call (1: one frame a call, as ``process_frame``); returns how many
+        were answered with forecasts."""
         from service.grpc_server import frame_result_message, parse_frame
-        from service.streaming import process_frame
+        from service.streaming import FrameJob, process_frames
 
         forecast = 0
+        streams = list(zip(self.states, self.frames))
         for k in range(first, last):
-            for state, frames in zip(self.states, self.frames):
-                msg = self.parse(frames[k])
-                answer = process_frame(state, lambda: parse_frame(msg, state), self.dataplane,
-                                       msg.frame_id, msg.timestamp)
-                frame_result_message(answer, None).SerializeToString()
-                forecast += bool(answer.predictions)
+            for g in range(0, len(streams), batch):
+                jobs = []
+                for state, frames in streams[g:g + batch]:
+                    msg = self.parse(frames[k])
+                    jobs.append(FrameJob(state, lambda msg=msg, state=state: parse_frame(msg, state),
+                                         msg.frame_id, msg.timestamp))
+                for answer in process_frames(jobs, self.dataplane):
+                    frame_result_message(answer, None).SerializeToString()
+                    forecast += bool(answer.predictions)
         return forecast
 
     def close(self) -> None:
         self.dataplane.close()
 
 
-def measure(replay: FrameReplay, block: int, blocks: int) -> dict[str, Any]:
+def measure(replay: FrameReplay, block: int, blocks: int, batch: int = 1) -> dict[str, Any]:
     """ms per frame of each timed block, after every stream's history is full."""
     start = replay.history_frames
     replay.run(0, start)
@@ -76,9 +82,9 @@ def measure(replay: FrameReplay, block: int, blocks: int) -> dict[str, Any]:
     for b in range(blocks):
         k = start + b * block
         t = time.perf_counter()
-        forecast += replay.run(k, k + block)
+        forecast += replay.run(k, k + block, batch)
         per_block.append(1e3 * (time.perf_counter() - t) / (block * len(replay.states)))
-    return {"streams": len(replay.states), "frames_per_block": block * len(replay.states),
+    return {"streams": len(replay.states), "frames_per_call": batch, "frames_per_block": block * len(replay.states),
             "ms_per_frame": per_block, "min_ms_per_frame": min(per_block),
             "forecast_share": forecast / (blocks * block * len(replay.states))}
 
@@ -92,15 +98,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--size", default="typical", help="window size replayed (default typical)")
     ap.add_argument("--block", type=int, default=10, help="frames per stream in a timed block (default 10)")
     ap.add_argument("--blocks", type=int, default=5)
+    ap.add_argument("--batch", type=int, default=1,
+                    help="frames of that many streams per process_frames call, one forward (default 1: "
+                         "one frame a call)")
     ap.add_argument("--profile", metavar="SORT", help="cProfile one more block, sorted by SORT")
     ap.add_argument("--json", help="write the figures here")
     args = ap.parse_args(argv)
-    if args.streams < 1 or args.block < 1 or args.blocks < 1:
-        ap.error("--streams, --block and --blocks must be positive")
+    if args.streams < 1 or args.block < 1 or args.blocks < 1 or args.batch < 1:
+        ap.error("--streams, --block, --blocks and --batch must be positive")
     replay = FrameReplay(args.model, args.data, args.streams, args.hz,
                          timed_frames=args.block * (args.blocks + (1 if args.profile else 0)), size=args.size)
     try:
-        figures = measure(replay, args.block, args.blocks)
+        figures = measure(replay, args.block, args.blocks, args.batch)
         print(f"{figures['frames_per_block']} frames per block: "
               + " ".join(f"{v:.3f}" for v in figures["ms_per_frame"])
               + f" ms/frame; min {figures['min_ms_per_frame']:.3f} ms "
@@ -109,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
             Path(args.json).write_text(json.dumps(figures, indent=2))
         if args.profile:
             k = replay.history_frames + args.block * args.blocks
-            print_cprofile(lambda: replay.run(k, k + args.block), args.profile)
+            print_cprofile(lambda: replay.run(k, k + args.block, args.batch), args.profile)
     finally:
         replay.close()
     return 0

@@ -36,6 +36,7 @@ SERVE_FLAGS: dict[str, str] = {
     "max_targets": "max_targets", "max_coordinate": "max_coordinate",
     "max_speed": "max_speed", "stream_max_agents": "stream_max_agents",
     "stream_evict_after": "stream_evict_after_s", "stream_max_backlog": "stream_max_backlog",
+    "stream_batch_max_frames": "stream_batch_max_frames",
     "grace_period": "grace_period_s", "on_model_error": "on_model_error", "mc": "mc",
     "mc_samples": "mc_samples", "warmup_iterations": "warmup_iterations",
     "latency_budget": "latency_budget_s", "log_level": "log_level",
@@ -149,6 +150,9 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--stream-max-backlog", type=int,
                     help="frames of one stream that may wait; past it the oldest is answered RESOURCE_EXHAUSTED "
                          "unprocessed (default unset: all frames are answered in order; live 10 Hz feeds: 2)")
+    sv.add_argument("--stream-batch-max-frames", type=int,
+                    help="frames of different streams waiting at the same moment go to the inference pool as "
+                         "one job of at most this many, sharing forwards (default 32; 1: one frame a job)")
     sv.add_argument("--grace-period", type=float, help="drain seconds on SIGTERM (default 10)")
     sv.add_argument("--on-model-error", choices=["exit", "not_ready"],
                     help="missing/corrupt model: exit non-zero (default) or stay up, not ready")

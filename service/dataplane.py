@@ -40,7 +40,8 @@ import numpy as np
 from pydantic import ValidationError
 
 from model.config import Profile
-from model.inference.predictor import OrtOptions, Predictor, TargetPrediction, Timing, eligible_targets, load_predictor
+from model.inference.predictor import (OrtOptions, PreparedCall, Predictor, TargetPrediction, Timing, eligible_targets,
+                                       load_predictor)
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
 from service.lanes import check_lane_budget, crop_lanes, crop_radius
 from service.micro_batcher import MicroBatcher
@@ -96,6 +97,16 @@ def internal_error(what: str) -> PredictionFailed:
     error_id = new_error_id()
     log.exception("%s (error id %s)", what, error_id)
     return PredictionFailed(f"{what} (error id {error_id}; see the server log)")
+
+
+@dataclass(frozen=True)
+class ForecastCall:
+    """One validated scene to forecast (``DataPlane.run_many``)."""
+
+    scene: Scene
+    targets: list[str]
+    num_modes: int | None
+    mc: bool
 
 
 # ---- deadlines ----------------------------------------------------------------------------------
@@ -586,22 +597,32 @@ class DataPlane:
         return {"names": list(METRIC_NAMES), **norm} if norm else None
 
     # ---- execution --------------------------------------------------------------------------
-    def _admit(self) -> None:
+    def budget_s(self, timeout_s: float | None = None) -> float:
+        """A call's seconds: ``request_timeout_s``, or the client's ``timeout_s`` when shorter."""
+        return min(self.settings.request_timeout_s, timeout_s if timeout_s is not None else float("inf"))
+
+    def admit(self) -> None:
+        """Count one call or frame as pending (``release`` when its work ends).
+
+        Raises:
+            Overloaded: ``max_pending`` are already pending.
+        """
         with self._pending_lock:
             if self._pending >= self.settings.max_pending:
                 raise Overloaded(f"server busy: {self._pending} calls queued or running "
                                  f"(limit {self.settings.max_pending}); retry later")
             self._pending += 1
 
-    def _release(self, _: Future | None) -> None:
+    def release(self, _: Future | None = None) -> None:
         with self._pending_lock:
             self._pending -= 1
 
     async def submit(self, fn: Callable[..., T], *args: object, timeout_s: float | None = None,
-                     deadline: bool = True) -> T:
+                     deadline: bool = True, admit: bool = True) -> T:
         """Run ``fn(*args)`` in the inference pool within a deadline (``request_timeout_s``, or
-        ``timeout_s`` when shorter; ``deadline=False``: none, for the warm-up); refuse when
-        ``max_pending`` calls are queued or running. With ``workers = 0`` it runs here, blocking
+        ``timeout_s`` when shorter; ``deadline=False``: none, for the warm-up and for work whose
+        parts keep deadlines of their own); refuse when ``max_pending`` calls are queued or running
+        (``admit=False``: the caller admitted the work's parts itself). With ``workers = 0`` it runs here, blocking
         the event loop for its duration: on one core a pool thread only adds GIL and wake-up
         hand-offs (a running call still stops at its next ``check_deadline``).
 
@@ -610,16 +631,19 @@ class DataPlane:
             DeadlineExceeded: the deadline passed; the work is dropped (never started when it was
                 still queued; a running call stops at its next ``check_deadline``).
         """
-        budget = min(self.settings.request_timeout_s, timeout_s if timeout_s is not None else float("inf"))
+        budget = self.budget_s(timeout_s)
         until = Deadline.after(budget if deadline else float("inf"))
-        self._admit()
+        if admit:
+            self.admit()
         if self._executor is None:
             try:
                 return self._run_counted(until, fn, args)
             finally:
-                self._release(None)
+                if admit:
+                    self.release()
         future = self._executor.submit(self._run_counted, until, fn, args)
-        future.add_done_callback(self._release)  # when the work ends or is cancelled unstarted
+        if admit:
+            future.add_done_callback(self.release)  # when the work ends or is cancelled unstarted
         try:
             wait_s = max(until.remaining(), 0.0) if deadline else None
             return await asyncio.wait_for(asyncio.wrap_future(future), wait_s)
@@ -705,8 +729,61 @@ class DataPlane:
                 self.metrics.batch_targets.observe(shared)
         except Exception:  # noqa: BLE001 - a predictor bug must not take the worker down
             raise internal_error(f"prediction failed on scene {scene.scene_id!r} ({len(targets)} targets)") from None
+        self.metrics.observe_timing(self.model_info().backend, timing.preprocess, timing.inference, timing.postprocess)
+        return self._outputs(scene, preds)
+
+    def run_many(self, calls: list[ForecastCall]) -> list[list[PredictionOut] | ServiceError]:
+        """``run`` over several validated scenes at once (blocking): one forward per group of
+        calls that can share one (the same Monte Carlo flag and lane-cache use; ``run_prepared``
+        pads a group to its largest scene). Each call gets its predictions or its own error,
+        never an exception; one call alone is ``run``."""
+        if len(calls) == 1:
+            return [self._run_or_error(calls[0])]
+        predictor = self.require_predictor()
+        results: list[list[PredictionOut] | ServiceError] = [[] for _ in calls]
+        groups: dict[tuple[bool, bool], list[tuple[int, PreparedCall]]] = {}
+        for i, c in enumerate(calls):
+            if not c.targets:
+                continue
+            try:
+                prepared = predictor.prepare(c.scene, c.targets, c.num_modes, c.mc)
+            except Exception:  # noqa: BLE001 - a predictor bug fails its call only
+                results[i] = internal_error(f"prediction failed on scene {c.scene.scene_id!r} ({len(c.targets)} targets)")
+                continue
+            groups.setdefault((prepared.mc, prepared.lane_shapes is None), []).append((i, prepared))
         backend = self.model_info().backend
-        self.metrics.observe_timing(backend, timing.preprocess, timing.inference, timing.postprocess)
+        for group in groups.values():
+            timing = Timing()
+            try:
+                outputs = predictor.run_prepared([prepared for _, prepared in group], timing)
+            except Exception:  # noqa: BLE001 - every call of the forward gets the failure
+                error = internal_error(f"prediction failed on {len(group)} scenes in one forward")
+                for i, _ in group:
+                    results[i] = error
+                continue
+            shared = sum(len(prepared.targets) for _, prepared in group)
+            for (i, prepared), preds in zip(group, outputs, strict=True):
+                self.metrics.batch_targets.observe(shared)
+                self.metrics.observe_timing(backend, prepared.preprocess_s + timing.preprocess, timing.inference,
+                                            timing.postprocess)
+                try:
+                    results[i] = self._outputs(calls[i].scene, preds)
+                except ServiceError as e:
+                    results[i] = e
+        return results
+
+    def _run_or_error(self, call: ForecastCall) -> list[PredictionOut] | ServiceError:
+        try:
+            return self.run(call.scene, call.targets, call.num_modes, call.mc)
+        except ServiceError as e:
+            return e
+
+    def _outputs(self, scene: Scene, preds: list[TargetPrediction]) -> list[PredictionOut]:
+        """The response models of a forecast, after its finiteness check and metrics.
+
+        Raises:
+            PredictionFailed: the model produced a non-finite value.
+        """
         bad = [p.agent_id for p in preds if not _is_finite(p)]
         if bad:
             error_id = new_error_id()

@@ -57,7 +57,8 @@ from service.open_inference_grpc import SERVICE_NAME as INFERENCE_SERVICE_NAME
 from service.open_inference_grpc import add_inference_service
 from service.security import OPEN_GRPC_SERVICES
 from service.schemas import FieldError, FrameIn, InvalidRequest, PayloadTooLarge, PredictionOut, PredictRequest
-from service.streaming import FrameAnswer, FrameErrorOut, StreamState, frame_shape, process_frame
+from service.stream_batcher import StreamBatcher
+from service.streaming import FrameAnswer, FrameErrorOut, FrameJob, StreamState, frame_shape, process_frame
 
 log = logging.getLogger("saml.service.grpc")
 
@@ -294,6 +295,8 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
         self.metrics = dataplane.metrics
         settings = dataplane.settings
         self.slots = StreamSlots(settings.grpc_max_streams, settings.grpc_max_streams_per_peer)
+        self.stream_batcher = (StreamBatcher(dataplane, settings.stream_batch_max_frames)
+                               if settings.stream_batch_max_frames > 1 else None)
 
     def _retry_metadata(self) -> tuple[tuple[str, str], ...]:
         return (("retry-after", str(self.dataplane.settings.retry_after_s)),)
@@ -441,6 +444,9 @@ class MotionForecasterServicer(pb_grpc.MotionForecasterServicer):
             return FrameAnswer(0, 0.0, tracked_agents=state.tracked_agents,
                                error=FrameErrorOut("INVALID_ARGUMENT", f"{error.field}: {error.message}", [error]))
         try:
+            if self.stream_batcher is not None:
+                job = FrameJob(state, lambda: parse_frame(frame, state), frame.frame_id, frame.timestamp)
+                return await self.stream_batcher.answer(job, self.dataplane.budget_s(timeout_s))
             return await self.dataplane.submit(process_frame, state, lambda: parse_frame(frame, state),
                                                self.dataplane, frame.frame_id, frame.timestamp, timeout_s=timeout_s)
         except (Overloaded, DeadlineExceeded) as e:

@@ -134,8 +134,11 @@ class ServiceMetrics:
         self.tail_index = Histogram("saml_tail_index", "Predicted Tail Index per target.",
                                     buckets=TAIL_INDEX_BUCKETS, registry=r)
         self.batch_targets = Histogram("saml_batch_targets",
-                                       "Targets of the forward each call shared (micro-batching on).",
-                                       buckets=(1, 2, 4, 8, 16, 32, 64, 128, 256), registry=r)
+                                       "Targets of the forward each call shared (micro-batching or stream "
+                                       "batching on).", buckets=(1, 2, 4, 8, 16, 32, 64, 128, 256), registry=r)
+        self.stream_batch_frames = Histogram("saml_stream_batch_frames",
+                                             "Stream frames of each inference job (stream batching on).",
+                                             buckets=(1, 2, 4, 8, 16, 32, 64), registry=r)
         self.tail_events = Counter("saml_tail_events",
                                    "Targets whose Tail Index exceeds a configured threshold, by the "
                                    "highest threshold exceeded.", ["category"], registry=r)

@@ -138,6 +138,10 @@ class ServiceSettings(BaseSettings):
     stream_max_points_per_agent: int = Field(256, ge=2, description="ring-buffer length cap")
     stream_idle_timeout_s: float = Field(10.0, gt=0, description="a stream with no frame this long after its last "
                                                                  "answer is closed (DEADLINE_EXCEEDED)")
+    stream_batch_max_frames: int = Field(
+        32, ge=1, le=256, description="frames of different streams waiting for the inference pool at the same "
+                                     "moment go to it as one job of at most this many, with shared forwards "
+                                     "(1: one frame a job; service.stream_batcher)")
     stream_max_backlog: int | None = Field(
         None, ge=0, description="frames of one stream that may wait to be answered; past it the oldest is "
                                 "answered RESOURCE_EXHAUSTED unprocessed (None: all are answered in order, "

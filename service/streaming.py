@@ -27,9 +27,9 @@ from pydantic import ValidationError
 
 from model.config import Profile
 from model.scene import DEFAULT_SIZE, AgentTrack, Lane, Scene
-from service.dataplane import (TIME_TOLERANCE_S, DataPlane, Limits, RequestShape, ServiceError, check_agent_ids,
-                               check_deadline, check_lanes, check_shape, check_timestamps, cropped_lanes,
-                               internal_error, target_positions)
+from service.dataplane import (TIME_TOLERANCE_S, DataPlane, Deadline, ForecastCall, Limits, RequestShape, ServiceError,
+                               check_agent_ids, check_deadline, check_lanes, check_shape, check_timestamps,
+                               cropped_lanes, internal_error, target_positions)
 from service.lanes import Box, crop_box, crop_radius
 from service.schemas import (AgentStateIn, FieldError, FrameIn, InvalidRequest, PredictionOut,
                              errors_from_validation)
@@ -344,39 +344,106 @@ class StreamState:
         return self._crop
 
 
+@dataclass
+class FrameJob:
+    """One stream frame for ``process_frames``: its stream, how to parse it, and, where it waited
+    apart from the call that runs it, its own deadline."""
+
+    state: StreamState
+    parse: Callable[[], FrameIn]
+    frame_id: int
+    timestamp: float
+    deadline: Deadline | None = None
+
+    def check_deadline(self, stage: str) -> None:
+        if self.deadline is None:
+            check_deadline(stage)  # the running call's
+        else:
+            self.deadline.check(stage)
+
+    def error(self, code: str, message: str, fields: list[FieldError] | None = None) -> FrameAnswer:
+        return FrameAnswer(self.frame_id, self.timestamp, tracked_agents=self.state.tracked_agents,
+                           error=FrameErrorOut(code, message, fields or []))
+
+
 def process_frame(state: StreamState, parse: Callable[[], FrameIn], dataplane: DataPlane,
                   frame_id: int, timestamp: float) -> FrameAnswer:
     """Parse, ingest and forecast one frame (blocking; runs in the inference pool).
 
     Never raises for bad input or predictor failures: they become ``FrameAnswer.error``.
     """
-    try:
-        frame = parse()
-    except (ValidationError, InvalidRequest) as e:
-        fields = errors_from_validation(e) if isinstance(e, ValidationError) else e.errors
-        return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
-                           error=FrameErrorOut("INVALID_ARGUMENT", _summary(fields), fields))
-    try:
-        check_deadline("after parsing")
-        predictor = dataplane.require_predictor()
-        state.ingest(frame, predictor.num_modes)
-        scene, targets, skipped = state.scene(frame)
-        check_deadline("before the forecast")
-        mc = dataplane.settings.mc if frame.mc is None else frame.mc
-        preds = dataplane.run(scene, targets, frame.num_modes, mc)
+    return process_frames([FrameJob(state, parse, frame_id, timestamp)], dataplane)[0]
+
+
+def process_frames(jobs: list[FrameJob], dataplane: DataPlane) -> list[FrameAnswer]:
+    """Parse, ingest and forecast frames of different streams (blocking; runs in the inference
+    pool), with one forward per group of their scenes that can share one
+    (``DataPlane.run_many``): on one core, a forward's fixed cost is paid once per group instead
+    of once per frame. Each frame is answered as ``process_frame`` would answer it alone.
+
+    Never raises for bad input or predictor failures: they become ``FrameAnswer.error``.
+    """
+    answers: list[FrameAnswer | None] = [None] * len(jobs)
+    planned: list[tuple[int, FrameIn, list[SkippedTargetOut]]] = []
+    calls: list[ForecastCall] = []
+    for i, job in enumerate(jobs):
+        plan = _plan(job, dataplane)
+        if isinstance(plan, FrameAnswer):
+            answers[i] = plan
+        else:
+            frame, call, skipped = plan
+            planned.append((i, frame, skipped))
+            calls.append(call)
+    results = _guarded(lambda: dataplane.run_many(calls), len(calls)) if calls else []
+    for (i, frame, skipped), result in zip(planned, results, strict=True):
+        job = jobs[i]
+        if isinstance(result, ServiceError):
+            answers[i] = job.error(GRPC_CODE_OF_SERVICE_ERROR.get(result.code, "INTERNAL"), str(result))
+            continue
         for s in skipped:
             dataplane.metrics.skipped_targets.labels(s.reason).inc()
-        return FrameAnswer(frame.frame_id, frame.timestamp, preds, skipped, state.tracked_agents)
-    except InvalidRequest as e:
-        return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
-                           error=FrameErrorOut("INVALID_ARGUMENT", _summary(e.errors), e.errors))
+        answers[i] = FrameAnswer(frame.frame_id, frame.timestamp, result, skipped, job.state.tracked_agents)
+    assert all(a is not None for a in answers)
+    return answers  # type: ignore[return-value]
+
+
+def _plan(job: FrameJob, dataplane: DataPlane) -> FrameAnswer | tuple[FrameIn, ForecastCall, list[SkippedTargetOut]]:
+    """A frame up to its forecast: parsed, ingested, its scene and targets; or its answer when it
+    ends before the forecast (invalid, late, or a failure)."""
+    try:
+        job.check_deadline("while queued")
+        frame = job.parse()
+    except (ValidationError, InvalidRequest) as e:
+        fields = errors_from_validation(e) if isinstance(e, ValidationError) else e.errors
+        return job.error("INVALID_ARGUMENT", _summary(fields), fields)
     except ServiceError as e:
-        return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
-                           error=FrameErrorOut(GRPC_CODE_OF_SERVICE_ERROR.get(e.code, "INTERNAL"), str(e)))
+        return job.error(GRPC_CODE_OF_SERVICE_ERROR.get(e.code, "INTERNAL"), str(e))
+    try:
+        job.check_deadline("after parsing")
+        predictor = dataplane.require_predictor()
+        job.state.ingest(frame, predictor.num_modes)
+        scene, targets, skipped = job.state.scene(frame)
+        job.check_deadline("before the forecast")
+        mc = dataplane.settings.mc if frame.mc is None else frame.mc
+        return frame, ForecastCall(scene, targets, frame.num_modes, mc), skipped
+    except InvalidRequest as e:
+        return job.error("INVALID_ARGUMENT", _summary(e.errors), e.errors)
+    except ServiceError as e:
+        return job.error(GRPC_CODE_OF_SERVICE_ERROR.get(e.code, "INTERNAL"), str(e))
     except Exception:  # noqa: BLE001 - a bug must answer the frame, not end the stream
-        error = internal_error(f"stream frame {frame_id} failed")
-        return FrameAnswer(frame_id, timestamp, tracked_agents=state.tracked_agents,
-                           error=FrameErrorOut("INTERNAL", str(error)))
+        return job.error("INTERNAL", str(internal_error(f"stream frame {job.frame_id} failed")))
+
+
+def _guarded(run: Callable[[], list[list[PredictionOut] | ServiceError]],
+             calls: int) -> list[list[PredictionOut] | ServiceError]:
+    """``run()``; a bug in it fails each call instead of the stream."""
+    try:
+        return run()
+    except ServiceError as e:
+        return [e] * calls
+    except Exception:  # noqa: BLE001 - a bug must answer the frames, not end the streams
+        error = internal_error(f"forecast of {calls} stream frames failed")
+        return [error] * calls
 
 
 def _summary(errors: list[FieldError]) -> str:

@@ -193,6 +193,54 @@ def test_workers_0_answers_on_the_event_loop_alike(service, stub, tiny_checkpoin
         stop_service(inline)
 
 
+def _same_answer(got: pb.FrameResult, want: pb.FrameResult) -> None:
+    """Equal but for float rounding (a forward over other scenes' padding may round otherwise)."""
+    assert (got.frame_id, got.tracked_agents, got.HasField("error")) == \
+        (want.frame_id, want.tracked_agents, want.HasField("error"))
+    assert got.error.SerializeToString() == want.error.SerializeToString()
+    assert [s.SerializeToString() for s in got.skipped] == [s.SerializeToString() for s in want.skipped]
+    assert [p.agent_id for p in got.predictions] == [p.agent_id for p in want.predictions]
+    for g, w in zip(got.predictions, want.predictions):
+        assert g.tail_index == pytest.approx(w.tail_index, rel=1e-4, abs=1e-5)
+        for gm, wm in zip(g.modes, w.modes, strict=True):
+            assert gm.probability == pytest.approx(wm.probability, abs=1e-5)
+            assert list(gm.x) == pytest.approx(list(wm.x), abs=1e-4)
+            assert list(gm.y) == pytest.approx(list(wm.y), abs=1e-4)
+
+
+def test_frames_of_concurrent_streams_share_inference_jobs_and_answer_alike(service, stub, tiny_checkpoint):
+    """With ``stream_batch_max_frames`` the frames of 8 concurrent streams that wait together go
+    to the pool as one job; every stream gets, in order, what a lone stream gets, and every
+    admitted frame is released."""
+    batched = start_in_thread(make_settings(tiny_checkpoint, workers=1, stream_batch_max_frames=8))
+    want = list(stub.StreamPredict(stream_frames(), timeout=120))
+    results: dict[int, list[pb.FrameResult]] = {}
+    try:
+        with batched.channel() as channel:
+            batched_stub = pb_grpc.MotionForecasterStub(channel)
+
+            def run(k: int) -> None:
+                results[k] = list(batched_stub.StreamPredict(stream_frames(), timeout=120))
+
+            threads = [threading.Thread(target=run, args=(k,)) for k in range(8)]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join(180)
+        assert sorted(results) == list(range(8))
+        for answers in results.values():
+            assert len(answers) == len(want)
+            for got, w in zip(answers, want):
+                _same_answer(got, w)
+        text = batched.metrics_text()
+        count = float(text.split("saml_stream_batch_frames_count ")[1].split()[0])
+        alone = float(text.split('saml_stream_batch_frames_bucket{le="1.0"} ')[1].split()[0])
+        assert count < 8 * 50 and alone < count  # some jobs carried several frames
+        assert batched.runtime.dataplane._pending == 0
+    finally:
+        stop_service(batched)
+
+
 def test_stream_rejects_time_going_backwards_and_keeps_going(stub):
     frames = [pb.Frame(frame_id=i, timestamp=t, agents=[state("ego", 20.0 * t, 0.0)])
               for i, t in enumerate([0.0, 0.1, 0.1, 0.05, 0.2])]
