@@ -66,8 +66,7 @@ class StreamBatcher:
                 answers = await self._process([job for job, _ in batch])
                 self.dataplane.metrics.stream_batch_frames.observe(len(batch))
                 for (_, future), answer in zip(batch, answers, strict=True):
-                    if not future.done():  # a frame past its deadline was answered already
-                        future.set_result(answer)
+                    future.set_result(answer)  # unread where its waiter gave up at the deadline
                 batch = []
         finally:  # normally empty; cancelled (shutdown): nothing will answer these
             self._runner = None
