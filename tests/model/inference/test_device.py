@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 import torch
 
-from model.cli import main as model_main
 from model.inference.device import DeviceUnavailable, onnx_providers, torch_device
 from model.inference.predictor import load_predictor
 from service.cli import main as saml_main
@@ -49,7 +48,7 @@ def test_serve_and_bench_on_cuda_without_a_gpu_exit_with_the_reason(tiny_checkpo
                       "--http-port", "0", "--grpc-port", "0"])
     assert code == EXIT_MODEL_ERROR
     assert any("device cuda" in r.getMessage() for r in caplog.records)
-    assert model_main(["bench", "model", "--checkpoint", str(tiny_checkpoint), "--device", "cuda"]) == 2
+    assert saml_main(["bench", "model", "--checkpoint", str(tiny_checkpoint), "--device", "cuda"]) == 2
     assert "saml bench model: error: device cuda" in capsys.readouterr().err
 
 
