@@ -109,6 +109,11 @@ class ForecastCall:
     mc: bool
 
 
+def _prediction_failed(scene: Scene, targets: list[str]) -> PredictionFailed:
+    """``internal_error`` for a failed forecast of ``scene`` (call it in an ``except`` block)."""
+    return internal_error(f"prediction failed on scene {scene.scene_id!r} ({len(targets)} targets)")
+
+
 # ---- deadlines ----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Deadline:
@@ -728,7 +733,7 @@ class DataPlane:
                 preds, shared = self.batcher.run(predictor, scene, targets, num_modes, mc, timing)
                 self.metrics.batch_targets.observe(shared)
         except Exception:  # noqa: BLE001 - a predictor bug must not take the worker down
-            raise internal_error(f"prediction failed on scene {scene.scene_id!r} ({len(targets)} targets)") from None
+            raise _prediction_failed(scene, targets) from None
         self.metrics.observe_timing(self.model_info().backend, timing.preprocess, timing.inference, timing.postprocess)
         return self._outputs(scene, preds)
 
@@ -739,7 +744,10 @@ class DataPlane:
         never an exception; one call alone is ``run``."""
         if len(calls) == 1:
             return [self._run_or_error(calls[0])]
-        predictor = self.require_predictor()
+        try:
+            predictor = self.require_predictor()
+        except ServiceError as e:
+            return [e] * len(calls)
         results: list[list[PredictionOut] | ServiceError] = [[] for _ in calls]
         groups: dict[tuple[bool, bool], list[tuple[int, PreparedCall]]] = {}
         for i, c in enumerate(calls):
@@ -748,7 +756,7 @@ class DataPlane:
             try:
                 prepared = predictor.prepare(c.scene, c.targets, c.num_modes, c.mc)
             except Exception:  # noqa: BLE001 - a predictor bug fails its call only
-                results[i] = internal_error(f"prediction failed on scene {c.scene.scene_id!r} ({len(c.targets)} targets)")
+                results[i] = _prediction_failed(c.scene, c.targets)
                 continue
             groups.setdefault((prepared.mc, prepared.lane_shapes is None), []).append((i, prepared))
         backend = self.model_info().backend

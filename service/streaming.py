@@ -439,8 +439,6 @@ def _guarded(run: Callable[[], list[list[PredictionOut] | ServiceError]],
     """``run()``; a bug in it fails each call instead of the stream."""
     try:
         return run()
-    except ServiceError as e:
-        return [e] * calls
     except Exception:  # noqa: BLE001 - a bug must answer the frames, not end the streams
         error = internal_error(f"forecast of {calls} stream frames failed")
         return [error] * calls
