@@ -159,7 +159,7 @@ def cmd_train(args: argparse.Namespace) -> int:
                      batch_size=args.batch_size, seed=args.seed, ablation=args.ablation,
                      max_steps=args.max_steps, max_minutes=args.max_minutes,
                      max_train_samples=args.max_train_samples, train_stride_s=args.stride,
-                     init_from=args.init_from,
+                     init_from=args.init_from, freeze=tuple(args.freeze.split(",")) if args.freeze else (),
                      resume=args.resume, progress=not args.quiet, model_overrides=overrides,
                      eval_every_samples=args.eval_every_samples,
                      refit_mode_head_epochs=args.refit_mode_head)
@@ -230,6 +230,9 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
                     help="seconds between training windows of raw sources (recorded data; shard "
                          "folders are cut when simulated); validation stays at 1 (default 1)")
     tr.add_argument("--init-from", help="start from this checkpoint's weights (fine-tuning)")
+    tr.add_argument("--freeze", default="", metavar="MODULES",
+                    help="comma-separated module prefixes left as loaded, e.g. encoder,perceiver "
+                         "(fine-tuning on little data; default: train everything)")
     tr.add_argument("--resume", action="store_true", help="continue from RUN_DIR/last.pt")
     tr.add_argument("--model-config", help='JSON of SAMLConfig overrides, e.g. \'{"d_model": 32}\'')
     tr.add_argument("--eval-every-samples", type=int,

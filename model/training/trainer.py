@@ -25,7 +25,7 @@ import random
 import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 import torch
@@ -69,6 +69,8 @@ class TrainConfig:
     val_max_samples: int | None = 2000
     setup_batches: int = 20
     init_from: str | None = None  # fine-tune from this checkpoint's weights
+    # parameters left as loaded: module prefixes of the state dict (e.g. "encoder", "perceiver")
+    freeze: tuple[str, ...] = ()
     resume: bool = False
     num_workers: int = 0  # DataLoader worker processes (0: batches built on the training thread)
     progress: bool = True
@@ -374,6 +376,27 @@ def _build_model(tc: TrainConfig) -> tuple[SAMLConfig, SAML]:
     return cfg, net
 
 
+def trainable_parameters(net: torch.nn.Module, freeze: Iterable[str]) -> list[torch.nn.Parameter]:
+    """The parameters the optimiser updates: every one but those under a ``freeze`` prefix
+    (a module path of the state dict), which stop requiring gradients. Fine-tuning on a few
+    hundred real windows can keep what the simulation taught (e.g. the encoder) as it is."""
+    prefixes = [p.strip().strip(".") for p in freeze if p.strip()]
+    named = list(net.named_parameters())
+    for prefix in prefixes:
+        if not any(name == prefix or name.startswith(prefix + ".") for name, _ in named):
+            modules = sorted({name.split(".")[0] for name, _ in named})
+            raise ValueError(f"--freeze {prefix!r} names no parameter (modules: {', '.join(modules)})")
+    trainable = []
+    for name, param in named:
+        frozen = any(name == p or name.startswith(p + ".") for p in prefixes)
+        param.requires_grad_(not frozen)
+        if not frozen:
+            trainable.append(param)
+    if not trainable:
+        raise ValueError(f"--freeze {','.join(prefixes)} leaves no parameter to train")
+    return trainable
+
+
 def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     """Data sets, model, optimiser and schedule of a run; with ``fit_data_parts`` a fresh model
     (not fine-tuned) gets its normaliser, TI percentiles and memory from the training split."""
@@ -396,7 +419,8 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     # the loss runs the decoder's best mode after the forward: DistributedDataParallel's gradient
     # hooks only allow parameters used inside it, so the lever is single-process only
     net.decoder.best_mode_decoding = tc.best_mode_decoding and world == 1
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
+    opt = torch.optim.Adam(trainable_parameters(net, tc.freeze), lr=cfg.lr,
+                           weight_decay=cfg.weight_decay, fused=True)
     steps_per_epoch = max(1, len(train_ds) // (batch_size * world))
     total_steps = tc.max_steps or steps_per_epoch * tc.epochs
     sched = torch.optim.lr_scheduler.LambdaLR(opt, _lr_lambda(tc, total_steps))

@@ -72,6 +72,28 @@ def test_resume_continues_from_last(shards, run, tmp_path):
     assert s2["steps"] == summary["steps"] + 84 // 16 and s2["epochs_done"] == 3
 
 
+def test_freeze_keeps_the_named_modules_as_loaded_and_trains_the_rest(shards, run, tmp_path):
+    out, _ = run
+    start = load_checkpoint(out / "best.pt").model.state_dict()
+    tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "ft"), epochs=1, batch_size=16,
+                     warmup_steps=1, progress=False, init_from=str(out / "best.pt"),
+                     freeze=("encoder", "perceiver"))
+    train(tc)
+    tuned = load_checkpoint(tmp_path / "ft" / "last.pt").model.state_dict()
+    frozen = [k for k in start if k.startswith(("encoder.", "perceiver.")) and start[k].is_floating_point()]
+    assert frozen and all(torch.equal(start[k], tuned[k]) for k in frozen)
+    decoder = [k for k in start if k.startswith("decoder.") and start[k].is_floating_point()]
+    assert any(not torch.equal(start[k], tuned[k]) for k in decoder)
+
+
+def test_freeze_names_the_prefix_that_matches_nothing(shards, run, tmp_path):
+    out, _ = run
+    tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "ft"), epochs=1, batch_size=16,
+                     progress=False, init_from=str(out / "best.pt"), freeze=("encodr",))
+    with pytest.raises(ValueError, match="'encodr' names no parameter.*encoder"):
+        train(tc)
+
+
 def test_evaluate_checkpoint_and_baseline_have_spec_keys(run, shards):
     out, _ = run
     m, preds, ds = evaluate(f"sim:{shards}", "test", checkpoint=str(out / "best.pt"))
