@@ -155,6 +155,12 @@ class SAMLConfig:
     # how close the runner-up modes were.
     cls_target: str = "hard"
     cls_temperature: float = 1.0  # metres of ADE
+    # Weight of the expected ADE under the predicted mode probabilities, sum_k p_k ADE_k (ADEs
+    # detached), added to the classification loss (and to the mode-head refit's); 0: the paper's
+    # cross-entropy alone. Cross-entropy learns which mode is most often the best; the most likely
+    # mode's error (minADE_1, RMSE) is lowest for the mode with the lowest expected error, which on
+    # small data sets is often a different one.
+    cls_expected_ade: float = 0.0
     lambda1: float = 1.0  # Tail-Index rank loss
     lambda2: float = 1.0  # meta loss
     w_sep: float = 1.0
@@ -176,6 +182,8 @@ class SAMLConfig:
             raise ValueError(f"cls_target must be 'hard' or 'soft', got {self.cls_target!r}")
         if self.cls_temperature <= 0:
             raise ValueError(f"cls_temperature must be > 0, got {self.cls_temperature}")
+        if self.cls_expected_ade < 0:
+            raise ValueError(f"cls_expected_ade must be >= 0, got {self.cls_expected_ade}")
         if isinstance(self.rss, dict):
             self.rss = RSSConfig(**self.rss)
 

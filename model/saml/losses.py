@@ -6,7 +6,8 @@
   ``reg`` per ``cfg.reg_loss``: Laplace NLL, squared error, or squared error for the locations
   plus the Laplace NLL of the scales at the detached locations;
   ``cls`` is the cross-entropy against that mode, or against ``softmax(-ADE / T)`` when
-  ``cfg.cls_target == "soft"``);
+  ``cfg.cls_target == "soft"``, plus ``cfg.cls_expected_ade * sum_k p_k ADE_k`` (0 by default,
+  the paper's objective));
 * ``L_ti``: 1-Wasserstein distance between the sorted Tail Indices and the sorted (detached)
   best-mode ADEs of the batch;
 * ``L_meta = w_sep * L_sep + w_maml * L_maml``;
@@ -109,13 +110,24 @@ def squared_error(loc: Tensor, fut: Tensor, mask: Tensor) -> Tensor:
 def mode_classification_loss(logits: Tensor, mode_ade: Tensor, best_mode: Tensor,
                              cfg: SAMLConfig) -> Tensor:
     """Cross-entropy of the mode logits ``[B, K]`` against the hard best mode ``[B]`` or the
-    soft target ``softmax(-mode_ade / cfg.cls_temperature)`` (``mode_ade [B, K]``, detached).
+    soft target ``softmax(-mode_ade / cfg.cls_temperature)`` (``mode_ade [B, K]``, detached),
+    plus ``cfg.cls_expected_ade`` times the expected ADE under the predicted probabilities.
     Returns the batch mean."""
     log_p = torch.log_softmax(logits, dim=-1)
     if cfg.cls_target == "soft":
         target = torch.softmax(-mode_ade.detach() / cfg.cls_temperature, dim=-1)
-        return -(target * log_p).sum(-1).mean()
-    return -log_p.gather(1, best_mode[:, None]).squeeze(1).mean()
+        loss = -(target * log_p).sum(-1).mean()
+    else:
+        loss = -log_p.gather(1, best_mode[:, None]).squeeze(1).mean()
+    if cfg.cls_expected_ade:
+        loss = loss + cfg.cls_expected_ade * expected_mode_ade(log_p, mode_ade)
+    return loss
+
+
+def expected_mode_ade(log_p: Tensor, mode_ade: Tensor) -> Tensor:
+    """``mean_b sum_k p_bk ADE_bk`` with ``p = exp(log_p)`` ``[B, K]`` and the ADEs detached: the
+    most likely mode's expected error, smoothed, so its gradient moves only the probabilities."""
+    return (log_p.exp() * mode_ade.detach()).sum(-1).mean()
 
 
 def tail_index_rank_loss(ti: Tensor, ade: Tensor) -> Tensor:

@@ -3,7 +3,9 @@
 During joint training the mode classifier chases a moving target: which mode is closest to the
 truth (the winner-takes-all label) changes as the modes themselves move, so at the end of the
 schedule the classifier lags the modes it ranks. This stage keeps every other weight and the
-paper's objective for the classifier (cross-entropy against the best mode by ADE): it collects
+model's objective for the classifier (``losses.mode_classification_loss``: the paper's
+cross-entropy against the best mode by ADE, plus ``cfg.cls_expected_ade`` times the expected ADE
+under the predicted probabilities, and soft targets where ``cfg.cls_target`` says so): it collects
 the eval-mode decoder inputs ``F_v [N, K, D]`` and the per-mode ADEs of up to ``max_windows``
 training windows once, then trains ``decoder.mode_head`` alone for ``epochs`` passes over them.
 The refit head is kept only if it lowers the validation minADE_1 (the most likely mode's error);
@@ -22,7 +24,7 @@ from torch.utils.data import DataLoader, Dataset, Subset
 from tqdm import tqdm
 
 from model.saml import SAML
-from model.saml.losses import masked_mode_ade
+from model.saml.losses import masked_mode_ade, mode_classification_loss
 
 
 @dataclass(frozen=True)
@@ -72,7 +74,7 @@ def refit_mode_head(net: SAML, train_ds: Dataset, val_ds: Dataset, rc: RefitConf
     with torch.no_grad():
         before = top1_ade(head(f_val)[..., 0], ade_val)
 
-    candidate = copy.deepcopy(head)
+    candidate = copy.deepcopy(head).requires_grad_(True)  # also when training froze it
     opt = torch.optim.Adam(candidate.parameters(), lr=rc.lr)
     generator = torch.Generator().manual_seed(rc.seed)
     with torch.enable_grad():
@@ -81,7 +83,7 @@ def refit_mode_head(net: SAML, train_ds: Dataset, val_ds: Dataset, rc: RefitConf
             for i in range(0, len(order), rc.batch_size):
                 rows = order[i:i + rc.batch_size]
                 logits = candidate(f_train[rows])[..., 0]
-                loss = torch.nn.functional.cross_entropy(logits, best_mode[rows])
+                loss = mode_classification_loss(logits, ade_train[rows], best_mode[rows], net.cfg)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()

@@ -132,11 +132,28 @@ def test_soft_cls_target_is_softmax_of_negative_ade_over_temperature() -> None:
     assert terms.cls.item() != pytest.approx(hard, rel=1e-3)  # the runner-ups count
 
 
+def test_expected_ade_term_adds_the_probability_weighted_ade_and_moves_only_the_logits() -> None:
+    loc = _constant_modes([[3.0, 0.0, 2.0], [0.0, 1.0, 2.0]], tf=3).requires_grad_(True)
+    logits = torch.tensor([[0.2, -1.0, 2.0], [1.0, 0.0, 0.5]], requires_grad=True)
+    fut, mask = torch.zeros(2, 3, 2), torch.ones(2, 3)
+    plain = saml_loss(_output(loc, logits=logits), fut, mask, SAMLConfig()).cls
+    terms = saml_loss(_output(loc, logits=logits), fut, mask, SAMLConfig(cls_expected_ade=2.0))
+    ade = torch.tensor([[3.0, 0.0, 2.0], [0.0, 1.0, 2.0]])
+    expected = (torch.softmax(logits, -1) * ade).sum(-1).mean()
+    assert terms.cls.item() == pytest.approx(plain.item() + 2.0 * expected.item(), rel=1e-6)
+    extra = terms.cls - plain
+    grad_loc, grad_logits = torch.autograd.grad(extra, [loc, logits], allow_unused=True)
+    assert grad_loc is None or not grad_loc.abs().any()  # the ADEs are detached
+    assert grad_logits.abs().sum() > 0
+
+
 def test_cls_target_is_validated() -> None:
     with pytest.raises(ValueError, match="cls_target"):
         SAMLConfig(cls_target="fuzzy")
     with pytest.raises(ValueError, match="cls_temperature"):
         SAMLConfig(cls_temperature=0.0)
+    with pytest.raises(ValueError, match="cls_expected_ade"):
+        SAMLConfig(cls_expected_ade=-1.0)
 
 
 def test_rank_loss_zero_for_matching_sorted_values_and_hand_value_otherwise() -> None:

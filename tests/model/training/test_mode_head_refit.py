@@ -51,6 +51,27 @@ def test_the_refit_learns_the_winner_takes_all_label_on_its_own_features(trained
     assert float((logits.argmax(1) == best).float().mean()) > base_rate + 0.05
 
 
+def test_the_refit_with_the_expected_ade_term_lowers_the_expected_error_of_the_top_mode(trained, shards):
+    """The refit follows the model's classification objective: with ``cls_expected_ade`` the
+    probabilities move towards the modes with the lowest ADE (on the windows it fits)."""
+    train_ds = open_dataset(f"sim:{shards}", "highway", "train")
+
+    def expected_ade_after_refit(weight: float) -> float:
+        net = load_checkpoint(str(trained / "best.pt")).model
+        net.cfg = net.cfg.replace(cls_expected_ade=weight)
+        with torch.no_grad():  # modes metres apart (two training steps leave them almost equal)
+            head = net.decoder.offset_head[-1].weight
+            head.copy_(torch.randn(head.shape, generator=torch.Generator().manual_seed(0)))
+        feats, ade = decoder_inputs(net, train_ds, 10_000)
+        refit_mode_head(net, train_ds, train_ds, RefitConfig(epochs=100, batch_size=64))
+        with torch.no_grad():
+            p = torch.softmax(net.decoder.mode_head(feats)[..., 0], -1)
+        return float((p * ade).sum(1).mean())
+
+    # seeded: 8.653 against 8.682 m, the probability moving from the runner-up to the best mode
+    assert expected_ade_after_refit(10.0) < expected_ade_after_refit(0.0) - 0.01
+
+
 def test_train_refits_best_pt_and_records_it(shards, tmp_path):
     tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path), epochs=2, batch_size=16,
                      warmup_steps=2, progress=False, model_overrides=SMALL_MODEL, refit_mode_head_epochs=20)
