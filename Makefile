@@ -104,11 +104,12 @@ checkpoint-urban: setup
 
 # The urban checkpoint fine-tuned on real intersections: NGSIM Lankershim split by slice (1-18
 # train, 19-22 validation, 23-26 test), each (vehicle, moment) once across the copied slices;
-# its card scores the sim-only models/urban beside it on the same test windows.
+# its card scores the sim-only models/urban beside it on the same test windows. The classifier
+# also weighs the expected ADE of its choice (cls_expected_ade 3, chosen on the validation slices).
 LANKERSHIM_SLICES = commonroad:$(LANKERSHIM_DIR)?split_by=slice&train=1-18&val=19-22&test=23-26
 checkpoint-urban-lankershim: setup
 	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(LANKERSHIM_SLICES)' --profile urban \
-	  --init-from models/urban/model.pt --model-config '{"lr": 3e-4}' --epochs 30 --batch-size 32 \
+	  --init-from models/urban/model.pt --model-config '{"lr": 3e-4, "cls_expected_ade": 3}' --epochs 30 --batch-size 32 \
 	  --refit-mode-head 30 --seed 0 --out runs/urban-lankershim --quiet $(RESUME)
 	mkdir -p models/urban-lankershim && cp runs/urban-lankershim/best.pt models/urban-lankershim/model.pt
 	$(BIN)/python -m model.training.card --checkpoint models/urban-lankershim/model.pt \
