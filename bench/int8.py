@@ -6,7 +6,8 @@ script measures whether that pays on the CPU and what it costs in accuracy:
 
 - p50 / p99 of the cached graph at batch 1 and 20 on the typical scene (SPEC §6), float32 and
   int8 interleaved, one intra-op thread;
-- minADE_K (all modes), minADE_1 and the largest output difference on the first simulated test windows.
+- minADE_K (all modes), minADE_1 and each output's largest difference on the first simulated
+  test windows.
 
     python -m bench.int8 data/export/highway.onnx sim:data/sim-highway [--windows 300]
 """
@@ -82,7 +83,7 @@ def main(argv: list[str] | None = None) -> None:
     ds = open_dataset(args.data, p.profile.name, "test")
     n = min(len(ds), args.windows)
     scores: dict[str, list[np.ndarray]] = {k: [] for k in sessions}
-    max_diff = 0.0
+    max_diff = dict.fromkeys(OUTPUT_NAMES, 0.0)
     for i in range(0, n, 20):
         samples = [ds[j] for j in range(i, min(n, i + 20))]
         feeds = feeds_of(samples)
@@ -91,11 +92,13 @@ def main(argv: list[str] | None = None) -> None:
         outs = {k: dict(zip(OUTPUT_NAMES, s.run(None, feeds))) for k, s in sessions.items()}
         for k, o in outs.items():
             scores[k].append(np.stack(_ade(o, fut, mask)))
-        max_diff = max(max_diff, max(float(np.abs(outs["float32"][k] - outs["int8"][k]).max()) for k in OUTPUT_NAMES))
+        for k in OUTPUT_NAMES:
+            max_diff[k] = max(max_diff[k], float(np.abs(outs["float32"][k] - outs["int8"][k]).max()))
     for k, parts in scores.items():
         m = np.concatenate(parts, axis=1).mean(1)
         print(f"{k}: minADE_K {m[0]:.4f} m, minADE_1 {m[1]:.4f} m ({n} test windows)")
-    print(f"largest output difference int8 vs float32: {max_diff:.4g}")
+    print("largest difference int8 vs float32 per output: "
+          + ", ".join(f"{k} {v:.3g}" for k, v in max_diff.items()))
 
 
 if __name__ == "__main__":
