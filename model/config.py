@@ -161,6 +161,11 @@ class SAMLConfig:
     # mode's error (minADE_1, RMSE) is lowest for the mode with the lowest expected error, which on
     # small data sets is often a different one.
     cls_expected_ade: float = 0.0
+    # Weight of a squared-error term on mode 0 for every window, winner or not, added to the
+    # regression loss; 0: winner-takes-all alone (the paper's). The winner-takes-all modes
+    # specialise, so none of them is the conditional mean that minimises the most likely mode's
+    # RMSE; this term makes mode 0 that mean.
+    mean_mode_weight: float = 0.0
     lambda1: float = 1.0  # Tail-Index rank loss
     lambda2: float = 1.0  # meta loss
     w_sep: float = 1.0
@@ -184,6 +189,8 @@ class SAMLConfig:
             raise ValueError(f"cls_temperature must be > 0, got {self.cls_temperature}")
         if self.cls_expected_ade < 0:
             raise ValueError(f"cls_expected_ade must be >= 0, got {self.cls_expected_ade}")
+        if self.mean_mode_weight < 0:
+            raise ValueError(f"mean_mode_weight must be >= 0, got {self.mean_mode_weight}")
         if isinstance(self.rss, dict):
             self.rss = RSSConfig(**self.rss)
 

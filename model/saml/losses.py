@@ -4,7 +4,8 @@
 
 * ``task = reg + lambda_cls * cls`` (winner-take-all on the mode with the smallest masked ADE;
   ``reg`` per ``cfg.reg_loss``: Laplace NLL, squared error, or squared error for the locations
-  plus the Laplace NLL of the scales at the detached locations;
+  plus the Laplace NLL of the scales at the detached locations; plus
+  ``cfg.mean_mode_weight`` times the squared error of mode 0 on every window (0 by default);
   ``cls`` is the cross-entropy against that mode, or against ``softmax(-ADE / T)`` when
   ``cfg.cls_target == "soft"``, plus ``cfg.cls_expected_ade * sum_k p_k ADE_k`` (0 by default,
   the paper's objective));
@@ -211,6 +212,9 @@ def saml_loss(out: "SAMLOutput", fut: Tensor, fut_mask: Tensor, cfg: SAMLConfig,
                + laplace_nll(best_loc.detach(), best_scale, fut, mask)).mean()
     else:
         reg = squared_error(best_loc, fut, mask).mean()
+    if cfg.mean_mode_weight:
+        mean_loc, _ = select_modes(out.loc, out.scale, rows, torch.zeros_like(best_mode))
+        reg = reg + cfg.mean_mode_weight * squared_error(mean_loc, fut, mask).mean()
     cls = mode_classification_loss(out.logits, mode_ade, best_mode, cfg)
     task = reg + cfg.lambda_cls * cls
 

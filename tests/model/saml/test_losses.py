@@ -147,6 +147,18 @@ def test_expected_ade_term_adds_the_probability_weighted_ade_and_moves_only_the_
     assert grad_logits.abs().sum() > 0
 
 
+def test_mean_mode_term_regresses_mode_0_on_every_window() -> None:
+    # mode ADEs: sample 0 -> [3, 0, 2] (mode 1 best), sample 1 -> [1, 2, 0.5] (mode 2 best)
+    loc = _constant_modes([[3.0, 0.0, 2.0], [1.0, 2.0, 0.5]], tf=3).requires_grad_(True)
+    fut, mask = torch.zeros(2, 3, 2), torch.ones(2, 3)
+    plain = saml_loss(_output(loc), fut, mask, SAMLConfig(reg_loss="mse")).reg
+    terms = saml_loss(_output(loc), fut, mask, SAMLConfig(reg_loss="mse", mean_mode_weight=0.5))
+    assert terms.reg.item() == pytest.approx(plain.item() + 0.5 * (9.0 + 1.0) / 2, rel=1e-6)
+    (grad,) = torch.autograd.grad(terms.reg - plain, [loc])
+    assert grad[:, 0].abs().sum() > 0 and not grad[:, 1:].abs().any()  # mode 0 only, never best here
+    assert terms.best_mode.tolist() == [1, 2]  # the winner is chosen as before
+
+
 def test_cls_target_is_validated() -> None:
     with pytest.raises(ValueError, match="cls_target"):
         SAMLConfig(cls_target="fuzzy")
@@ -154,6 +166,8 @@ def test_cls_target_is_validated() -> None:
         SAMLConfig(cls_temperature=0.0)
     with pytest.raises(ValueError, match="cls_expected_ade"):
         SAMLConfig(cls_expected_ade=-1.0)
+    with pytest.raises(ValueError, match="mean_mode_weight"):
+        SAMLConfig(mean_mode_weight=-1.0)
 
 
 def test_rank_loss_zero_for_matching_sorted_values_and_hand_value_otherwise() -> None:
