@@ -5,6 +5,8 @@
                        (``typical_scene``: the SPEC §6 scene every model benchmark uses)
 ``forward``            eager forward time of the typical scene, per module
 ``shapes``             one ONNX graph with fixed against dynamic axes
+``int8``               dynamic int8 quantisation of the cached ONNX graph against float32
+``onnx_profile``       ONNX Runtime's profiler over the cached graph at a planner's batch
 ``train``              ``saml bench train``: training samples/s and per-stage step time; ``--ab``
 ``service``            ``saml bench service``: ``saml serve`` on loopback under the load tests'
                        REST, 32-stream and planner clients (``service_args``: its flags)
