@@ -22,6 +22,7 @@ from onnxruntime.quantization import QuantType, quantize_dynamic
 
 from bench.model import typical_scene
 from model.data.sources import open_dataset
+from model.inference.manifest import onnx_paths
 from model.inference.predictor import INPUT_NAMES, OUTPUT_NAMES, OrtOptions, batch_inputs, load_predictor
 from model.transforms import LaneSegments, build_sample, collate
 
@@ -59,7 +60,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--windows", type=int, default=300)
     args = ap.parse_args(argv)
 
-    cached = str(Path(args.export).with_suffix("")) + ".cached.onnx"
+    cached = str(onnx_paths(args.export)["cached"])
     int8 = str(Path(tempfile.mkdtemp(prefix="saml-int8-")) / "cached.int8.onnx")
     quantize_dynamic(cached, int8, weight_type=QuantType.QInt8, op_types_to_quantize=["MatMul"])
     p = load_predictor(args.export, "onnx", ort_options=OrtOptions(intra_op_threads=1))

@@ -14,6 +14,7 @@ from pathlib import Path
 import onnxruntime as ort
 
 from model.data.sources import open_dataset
+from model.inference.manifest import onnx_paths
 from model.inference.predictor import INPUT_NAMES, OrtOptions, batch_inputs, load_predictor, trim_padding
 from model.transforms import collate
 
@@ -51,7 +52,7 @@ def main(argv: list[str] | None = None) -> None:
     so.inter_op_num_threads = 1
     so.enable_profiling = True
     so.profile_file_prefix = str(Path(tempfile.mkdtemp(prefix="saml-ort-profile-")) / "cached")
-    cached = str(Path(args.export).with_suffix("")) + ".cached.onnx"
+    cached = str(onnx_paths(args.export)["cached"])
     sess = ort.InferenceSession(cached, so, providers=["CPUExecutionProvider"])
     names = {i.name for i in sess.get_inputs()}
     feeds = {k: v for k, v in feeds.items() if k in names}

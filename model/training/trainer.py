@@ -382,13 +382,17 @@ def trainable_parameters(net: torch.nn.Module, freeze: Iterable[str]) -> list[to
     hundred real windows can keep what the simulation taught (e.g. the encoder) as it is."""
     prefixes = [p.strip().strip(".") for p in freeze if p.strip()]
     named = list(net.named_parameters())
+
+    def under(name: str, prefix: str) -> bool:
+        return name == prefix or name.startswith(prefix + ".")
+
     for prefix in prefixes:
-        if not any(name == prefix or name.startswith(prefix + ".") for name, _ in named):
+        if not any(under(name, prefix) for name, _ in named):
             modules = sorted({name.split(".")[0] for name, _ in named})
             raise ValueError(f"--freeze {prefix!r} names no parameter (modules: {', '.join(modules)})")
     trainable = []
     for name, param in named:
-        frozen = any(name == p or name.startswith(p + ".") for p in prefixes)
+        frozen = any(under(name, p) for p in prefixes)
         param.requires_grad_(not frozen)
         if not frozen:
             trainable.append(param)
