@@ -193,11 +193,6 @@ def step_difference(x: Tensor, mask: Tensor, dt: float) -> Tuple[Tensor, Tensor]
     return torch.where(valid.unsqueeze(-1), _difference(x, dt), 0.0), valid
 
 
-def unit_vectors(v: Tensor) -> Tensor:
-    """``[..., 2]`` vectors scaled to unit length (zero vectors stay zero, finite gradient)."""
-    return v / torch.sqrt((v * v).sum(-1, keepdim=True).clamp(min=1e-12))
-
-
 def _turn_angles(u: Tensor, num_vectors: int = 1) -> Tensor:
     """Signed angle from each vector to the same vector at the next step,
     ``safe_atan2(u1 x u2, u1 . u2)`` (0 for a degenerate pair).
@@ -467,11 +462,15 @@ def autocovariance_fluctuation(v: Tensor, mask: Tensor) -> Tensor:
 # --------------------------------------------------------------------------------------------
 # local interaction risk
 #
-# The pair helpers below work time-major, on ``[B, T, A, ...]`` (``_time_major``; see
-# ``_pair_inverse_ttc`` for why). The target's pair quantities are kept over all A agent slots,
-# its own slot j = 0 included (offset 0, finite values), and ``_target_pair_mask`` zeroes that
-# slot: the zero then doubles as the 0 of an empty neighbour set in the max over neighbours
-# (A = 1 included).
+# The pair helpers below work time-major with the agents last, on ``[B, T, A]`` slabs, one per
+# component (``_components``), and stack their channels on a leading axis. ONNX Runtime
+# broadcasts an operand over the trailing span the two shapes share, so ``[B, T, 1]`` against
+# ``[B, T, A]`` runs in spans of A values, and a mask ``[B, T, A]`` against channels ``[C, B, T,
+# A]`` in one span; ``[B, T, A, 1]`` operands (a trailing size-1 axis) run one value at a time
+# and took most of the metrics' time in the exported graph. The target's pair quantities are kept
+# over all A agent slots, its own slot j = 0 included (offset 0, finite values), and
+# ``_target_pair_mask`` zeroes that slot: the zero then doubles as the 0 of an empty neighbour
+# set in the max over neighbours (A = 1 included).
 
 
 def _time_major(x: Tensor) -> Tensor:
@@ -479,17 +478,21 @@ def _time_major(x: Tensor) -> Tensor:
     return x.transpose(1, 2)
 
 
+def _components(x: Tensor) -> Tensor:
+    """``[B, A, T, C]`` -> ``[C, B, T, A]``: one time-major slab per component."""
+    return x.permute(3, 0, 2, 1)
+
+
 def _target_pair_mask(w: Tensor) -> Tensor:
-    """0/1 float ``[B, T, A, 1]`` -> ``[B, T, A, 1]``: ``w_0 w_j`` for the neighbours j >= 1, 0
-    in the target's own slot j = 0."""
-    target = w[..., :1, :]
-    return target * torch.cat([0.0 * target, w[..., 1:, :]], -2)
+    """0/1 float ``[B, T, A]`` -> ``[B, T, A]``: ``w_0 w_j`` for the neighbours j >= 1, 0 in the
+    target's own slot j = 0."""
+    target = w[..., :1]
+    return target * torch.cat([0.0 * target, w[..., 1:]], -1)
 
 
-def _pair_difference(values: Tensor, agent_dim: int = 1) -> Tensor:
-    """``[..., A, ...]`` (agents at ``agent_dim``) -> ``[..., A, A, ...]`` with entry
-    ``[i, j] = values_j - values_i``."""
-    return values.unsqueeze(agent_dim) - values.unsqueeze(agent_dim + 1)
+def _pair_difference(values: Tensor) -> Tensor:
+    """``[..., A]`` -> ``[..., A, A]`` with entry ``[i, j] = values_j - values_i``."""
+    return values.unsqueeze(-2) - values.unsqueeze(-1)
 
 
 def _inverse_ttc_xy(dx: Tensor, dy: Tensor, dvx: Tensor, dvy: Tensor,
@@ -505,21 +508,19 @@ def _pair_inverse_ttc(state: Tensor, min_dist_sq: float) -> Tuple[Tensor, Tensor
     """ITTC and squared distance of every ordered pair of agents.
 
     Args:
-        state: ``[B, T, A, 4]`` (x, y, vx, vy), time-major.
+        state: ``[4, B, T, A]`` (x, y, vx, vy) slabs (``_components``).
 
     Returns:
         ``[B, T, A, A]`` each, entry ``[t, i, j]`` for the offset of j from i (0 for i = j).
-        Both are symmetric in (i, j) (the offsets only change sign), so column 0 holds the
-        target's pairs, ``[B, T, A, 1]``.
+        Both are exactly symmetric in (i, j) (the offsets only change sign), so row 0 holds
+        the target's pairs, ``[B, T, A]``.
 
-    Time-major, each component its own slab: the pair differences then broadcast along rows of
-    A agents rather than of T steps, and nothing is reduced over a short axis; the alternatives
-    are several times slower in ONNX Runtime on these, the largest tensors of the metrics.
+    Each component's pair differences are their own slab, broadcast along rows of A agents, and
+    nothing is reduced over a short axis: on these, the largest tensors of the metrics, the
+    alternatives are several times slower in ONNX Runtime.
     """
-    components = state.permute(3, 0, 1, 2)  # [4, B, T, A]
-    d = _pair_difference(components, agent_dim=3).split(1, 0)  # 4 x [1, B, T, A, A]
-    ittc, dist_sq = _inverse_ttc_xy(d[0], d[1], d[2], d[3], min_dist_sq)
-    return ittc[0], dist_sq[0]
+    dx, dy, dvx, dvy = (_pair_difference(state[k]) for k in range(4))
+    return _inverse_ttc_xy(dx, dy, dvx, dvy, min_dist_sq)
 
 
 def pairwise_inverse_ttc(rel_pos: Tensor, rel_vel: Tensor,
@@ -552,14 +553,14 @@ def inverse_ttc(pos: Tensor, vel: Tensor, mask: Tensor,
         ``[B]``; 0 without neighbours.
     """
     ittc = _time_major(pairwise_inverse_ttc(pos - pos[:, :1], vel - vel[:, :1], min_dist_sq))
-    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype).unsqueeze(-1)))[..., 0]
+    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype)))
     return masked_mean((ittc * pair_mask).amax(dim=-1), mask[:, 0])
 
 
 def _rss_risk(safe_distance: Tensor, distance: Tensor, alpha: Tensor, beta: Tensor,
               min_safe_distance: float = MIN_SAFE_DISTANCE) -> Tensor:
     """``rss_risk`` with ``alpha`` and ``beta`` tensors broadcastable to the distances (the
-    fused R_lon / R_lat stacks both risks in a last dimension of size 2)."""
+    fused R_lon / R_lat stacks both risks on a leading axis of size 2)."""
     deficit = torch.relu(safe_distance - distance)
     ratio = deficit / (beta * safe_distance.clamp(min=min_safe_distance))
     return 1.0 - torch.pow(1.0 + ratio, -alpha)
@@ -576,19 +577,18 @@ def rss_risk(safe_distance: Tensor, distance: Tensor, alpha: float, beta: float,
                      _vector([beta], distance), min_safe_distance)
 
 
-def _heading_frame(heading: Tensor) -> Tensor:
-    """``[..., 1, 2]`` headings (cos, sin) -> ``[..., 2, 2]`` rotation ``R = [f, l]`` with columns
-    the unit heading ``f`` and its left normal ``l = (-f_y, f_x)``: ``x @ R = (x . f, x . l)``
-    for ``[..., N, 2]`` row vectors ``x`` (a batched matmul, no broadcast over N)."""
-    forward = unit_vectors(heading).transpose(-1, -2)  # [..., 2, 1] (f_x, f_y)
-    left = forward.flip(-2) * _matrix([[-1.0], [1.0]], heading)  # (-f_y, f_x)
-    return torch.cat([forward, left], -1)
+def _in_heading_frame(x: Tensor, y: Tensor, fx: Tensor, fy: Tensor) -> Tuple[Tensor, Tensor]:
+    """Vectors ``(x, y)`` (``[B, T, A]`` slabs) along and left of the unit heading ``f = (fx,
+    fy)`` (``[B, T, 1]``): ``(v . f, v . l)`` with ``l = (-f_y, f_x)`` the left normal."""
+    return x * fx + y * fy, y * fx - x * fy
 
 
-def _half_extents(agent_size: Tensor, dtype: torch.dtype) -> Tensor:
-    """``[B, A, 2]`` (length, width) -> ``[B, 1, A, 2]``: ``(s_0 + s_j) / 2`` of both columns."""
+def _half_extents(agent_size: Tensor, dtype: torch.dtype) -> Tuple[Tensor, Tensor]:
+    """``[B, A, 2]`` (length, width) -> ``(s_0 + s_j) / 2`` of the lengths and of the widths,
+    ``[B, 1, A]`` each."""
     size = agent_size.to(dtype)
-    return (0.5 * (size[:, :1] + size)).unsqueeze(1)
+    half = (0.5 * (size[:, :1] + size)).unsqueeze(1)  # [B, 1, A, 2]
+    return half[..., 0], half[..., 1]
 
 
 def longitudinal_safe_distance(v_rear: Tensor, v_front: Tensor, reaction_time: float,
@@ -628,8 +628,9 @@ def lateral_safe_distance(v_i: Tensor, v_j: Tensor, rho_j: Tensor, j_is_vehicle:
     return margin + torch.relu(target_term - neighbour_term)
 
 
-def _rss_risks(rel_pos: Tensor, vel: Tensor, heading: Tensor, agent_type: Tensor,
-               agent_size: Optional[Tensor], reaction_time: float = _RSS.reaction_time,
+def _rss_risks(rel_x: Tensor, rel_y: Tensor, vel_x: Tensor, vel_y: Tensor, cos: Tensor,
+               sin: Tensor, agent_type: Tensor, agent_size: Optional[Tensor],
+               reaction_time: float = _RSS.reaction_time,
                reaction_time_ped: float = _RSS.reaction_time_ped, a_max: float = _RSS.a_max,
                b_min: float = _RSS.b_min, b_max: float = _RSS.b_max,
                alpha: float = _RSS.alpha, beta: float = _RSS.beta,
@@ -642,49 +643,63 @@ def _rss_risks(rel_pos: Tensor, vel: Tensor, heading: Tensor, agent_type: Tensor
     ``lateral_risk`` (channel 1) of the target against every agent slot, unmasked.
 
     Args:
-        rel_pos: ``[B, T, A, 2]`` ``p_j - p_0`` (0 in the target's own slot j = 0), time-major.
-        vel: ``[B, T, A, 2]``.
-        heading: ``[B, T, 1, 2]`` the target's (cos, sin).
+        rel_x, rel_y: ``[B, T, A]`` ``p_j - p_0`` (0 in the target's own slot j = 0).
+        vel_x, vel_y: ``[B, T, A]``.
+        cos, sin: ``[B, T, 1]`` the target's heading.
         agent_type: ``[B, A]`` int.
         agent_size: ``[B, A, 2]`` (length, width) in m, optional.
 
     Returns:
-        ``[B, T, A, 2]`` in [0, 1); slot j = 0 (the target against itself) is finite, for the
+        ``[2, B, T, A]`` in [0, 1); slot j = 0 (the target against itself) is finite, for the
         caller to mask.
     """
-    frame = _heading_frame(heading)  # [B, T, 2, 2]
-    offset = rel_pos @ frame  # [B, T, A, 2] (lon, lat) offsets in the target's heading frame
-    speed = vel @ frame  # speeds along / left of the target's heading
-    lon, lat = offset[..., :1], offset[..., 1:]  # [B, T, A, 1]
-    offset_abs = smooth_abs(offset)
-    abs_lon, abs_lat = offset_abs[..., :1], offset_abs[..., 1:]
-    # Gates: R_lon's ahead and in lane, R_lat's alongside (scalar constants per column: a
-    # per-channel constant vector broadcast over a short last dimension is slow in ONNX Runtime).
+    norm = torch.sqrt((cos * cos + sin * sin).clamp(min=1e-12))  # a zero heading gives 0
+    fx, fy = cos / norm, sin / norm
+    lon, lat = _in_heading_frame(rel_x, rel_y, fx, fy)  # offsets in the target's heading frame
+    speed_lon, speed_lat = _in_heading_frame(vel_x, vel_y, fx, fy)
+    abs_lon, abs_lat = smooth_abs(lon), smooth_abs(lat)
+    # Gates: R_lon's ahead and in lane, R_lat's alongside.
     ahead = torch.sigmoid(lon / softness)
     in_lane = torch.sigmoid((lane_half_width - abs_lat) / softness)
     alongside = torch.sigmoid((alongside_window - abs_lon) / softness)
-    gate = torch.cat([ahead * in_lane, alongside], -1)
+    gate = torch.stack([ahead * in_lane, alongside])
     # Distances: (lon, |lat|), minus half the two lengths / widths when sizes are given.
-    distance = torch.cat([lon, abs_lat], -1)
     if agent_size is not None:
-        distance = distance - _half_extents(agent_size, rel_pos.dtype)
-    kind = agent_type.unsqueeze(1).unsqueeze(-1)  # [B, 1, A, 1]
-    is_vehicle = (kind == 0).to(rel_pos.dtype)  # VEHICLE
-    forward_speed = torch.relu(speed[..., :1])  # [B, T, A, 1]; the target's is slot 0
-    safe_lon = longitudinal_safe_distance(forward_speed[:, :, :1], forward_speed * is_vehicle,
+        half_length, half_width = _half_extents(agent_size, rel_x.dtype)
+        distance = torch.stack([lon - half_length, abs_lat - half_width])
+    else:
+        distance = torch.stack([lon, abs_lat])
+    kind = agent_type.unsqueeze(1)  # [B, 1, A]
+    is_vehicle = (kind == 0).to(rel_x.dtype)  # VEHICLE
+    forward_speed = torch.relu(speed_lon)  # [B, T, A]; the target's is slot 0
+    safe_lon = longitudinal_safe_distance(forward_speed[..., :1], forward_speed * is_vehicle,
                                           reaction_time, a_max, b_min, b_max)
     side = torch.sign(lat)
-    lateral_speed = speed[..., 1:]
-    rho_j = torch.where(kind == 1, _vector([reaction_time_ped], rel_pos),  # PEDESTRIAN
-                        _vector([reaction_time], rel_pos))
-    safe_lat = lateral_safe_distance(side * lateral_speed[:, :, :1], side * lateral_speed, rho_j,
+    rho_j = torch.where(kind == 1, _vector([reaction_time_ped], rel_x),  # PEDESTRIAN
+                        _vector([reaction_time], rel_x))
+    safe_lat = lateral_safe_distance(side * speed_lat[..., :1], side * speed_lat, rho_j,
                                      is_vehicle, reaction_time, a_lat_max, b_lat_min, lat_margin)
     # One alpha / beta for both risks when they agree (the defaults): a scalar broadcasts fast.
     alphas = [alpha] if alpha == alpha_lat else [alpha, alpha_lat]
     betas = [beta] if beta == beta_lat else [beta, beta_lat]
-    risk = _rss_risk(torch.cat([safe_lon, safe_lat], -1), distance, _vector(alphas, rel_pos),
-                     _vector(betas, rel_pos))
+    risk = _rss_risk(torch.stack([safe_lon, safe_lat]), distance,
+                     _vector(alphas, rel_x).reshape(-1, 1, 1, 1),
+                     _vector(betas, rel_x).reshape(-1, 1, 1, 1))
     return gate * risk
+
+
+def _target_rss_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
+                     agent_type: Tensor, agent_size: Optional[Tensor], channel: int,
+                     **constants: float) -> Tensor:
+    """``E_t max_j`` of ``_rss_risks``' channel over the target's neighbours, from ``[B, A, T,
+    2]`` positions, velocities and headings and the ``[B, A, T]`` mask -> ``[B]``."""
+    x, y = _components(pos)
+    vx, vy = _components(vel)
+    cos, sin = _components(heading[:, :1])
+    risk = _rss_risks(x - x[..., :1], y - y[..., :1], vx, vy, cos, sin, agent_type, agent_size,
+                      **constants)[channel]  # [B, T, A]
+    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype)))
+    return masked_mean((risk * pair_mask).amax(dim=-1), mask[:, 0])
 
 
 def longitudinal_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
@@ -718,13 +733,10 @@ def longitudinal_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
     Returns:
         ``[B]`` in [0, 1).
     """
-    pos, vel, heading = _time_major(pos), _time_major(vel), _time_major(heading)
-    risk = _rss_risks(pos - pos[:, :, :1], vel, heading[:, :, :1], agent_type, agent_size,
-                      reaction_time=reaction_time, a_max=a_max, b_min=b_min, b_max=b_max,
-                      alpha=alpha, beta=beta, lane_half_width=lane_half_width,
-                      softness=softness)[..., 0]  # [B, T, A]
-    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype).unsqueeze(-1)))[..., 0]
-    return masked_mean((risk * pair_mask).amax(dim=-1), mask[:, 0])
+    return _target_rss_risk(pos, vel, heading, mask, agent_type, agent_size, 0,
+                            reaction_time=reaction_time, a_max=a_max, b_min=b_min, b_max=b_max,
+                            alpha=alpha, beta=beta, lane_half_width=lane_half_width,
+                            softness=softness)
 
 
 def lateral_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
@@ -748,14 +760,11 @@ def lateral_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
 
     Shapes as ``longitudinal_risk``; returns ``[B]`` in [0, 1).
     """
-    pos, vel, heading = _time_major(pos), _time_major(vel), _time_major(heading)
-    risk = _rss_risks(pos - pos[:, :, :1], vel, heading[:, :, :1], agent_type, agent_size,
-                      reaction_time=reaction_time, reaction_time_ped=reaction_time_ped,
-                      a_lat_max=a_lat_max, b_lat_min=b_lat_min, lat_margin=margin,
-                      alpha_lat=alpha, beta_lat=beta, alongside_window=alongside_window,
-                      softness=softness)[..., 1]  # [B, T, A]
-    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype).unsqueeze(-1)))[..., 0]
-    return masked_mean((risk * pair_mask).amax(dim=-1), mask[:, 0])
+    return _target_rss_risk(pos, vel, heading, mask, agent_type, agent_size, 1,
+                            reaction_time=reaction_time, reaction_time_ped=reaction_time_ped,
+                            a_lat_max=a_lat_max, b_lat_min=b_lat_min, lat_margin=margin,
+                            alpha_lat=alpha, beta_lat=beta, alongside_window=alongside_window,
+                            softness=softness)
 
 
 # --------------------------------------------------------------------------------------------
@@ -764,15 +773,15 @@ def lateral_risk(pos: Tensor, vel: Tensor, heading: Tensor, mask: Tensor,
 
 def _conflict_per_step(ittc: Tensor, w: Tensor) -> Tensor:
     """``R_mac``'s mean ITTC over the unordered pairs observed at each step: ``[B, T, A, A]``
-    ITTC of all ordered pairs (``_pair_inverse_ttc``), ``w [B, T, A, 1]`` 0/1 -> ``[B, T, 1]``.
+    ITTC of all ordered pairs (``_pair_inverse_ttc``), ``w [B, T, A]`` 0/1 -> ``[B, T]``.
 
     ITTC is symmetric in (i, j) and 0 for i = j, so the sum over the ordered pairs of the
     ``N`` observed agents is twice the sum over the unordered ones, divided by
     ``2 * N (N - 1) / 2``; 0 for N < 2.
     """
-    observed = w.sum(-2)  # N, [B, T, 1]
-    # sum_i w_i sum_j ITTC_ij w_j
-    total = ((ittc * w.transpose(-1, -2)).sum(-1, keepdim=True) * w).sum(-2)
+    observed = w.sum(-1)  # N, [B, T]
+    # sum_i w_i sum_j ITTC_ij w_j, the inner sum a batched matrix-vector product
+    total = ((ittc @ w.unsqueeze(-1)).squeeze(-1) * w).sum(-1)
     return total / (observed * (observed - 1.0)).clamp(min=2.0)
 
 
@@ -790,17 +799,17 @@ def multi_agent_conflict(pos: Tensor, vel: Tensor, mask: Tensor,
     Returns:
         ``[B]``.
     """
-    ittc, _ = _pair_inverse_ttc(_time_major(torch.cat([pos, vel], -1)), min_dist_sq)
-    per_step = _conflict_per_step(ittc, _time_major(mask.to(pos.dtype).unsqueeze(-1)))
-    return masked_mean(per_step[..., 0], mask[:, 0])
+    ittc, _ = _pair_inverse_ttc(_components(torch.cat([pos, vel], -1)), min_dist_sq)
+    per_step = _conflict_per_step(ittc, _time_major(mask.to(pos.dtype)))
+    return masked_mean(per_step, mask[:, 0])
 
 
 def _density_per_step(dist_sq: Tensor, pair_mask: Tensor, radius: float,
                       softness: float) -> Tensor:
     """``R_ad``'s soft count per area at each step: squared distances to the target and
-    ``_target_pair_mask`` ``[B, T, A, 1]`` -> ``[B, T, 1]``."""
+    ``_target_pair_mask`` ``[B, T, A]`` -> ``[B, T]``."""
     inside = torch.sigmoid((radius * radius - dist_sq) / (2.0 * radius * softness))
-    return (inside * pair_mask).sum(dim=-2) / (math.pi * radius * radius)
+    return (inside * pair_mask).sum(dim=-1) / (math.pi * radius * radius)
 
 
 def agent_density(pos: Tensor, mask: Tensor, radius: float,
@@ -818,10 +827,9 @@ def agent_density(pos: Tensor, mask: Tensor, radius: float,
         ``[B]``.
     """
     rel = pos - pos[:, :1]
-    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype).unsqueeze(-1)))
-    per_step = _density_per_step(_time_major(dot2(rel, rel, keepdim=True)), pair_mask, radius,
-                                 softness)
-    return masked_mean(per_step[..., 0], mask[:, 0])
+    pair_mask = _target_pair_mask(_time_major(mask.to(pos.dtype)))
+    per_step = _density_per_step(_time_major(dot2(rel, rel)), pair_mask, radius, softness)
+    return masked_mean(per_step, mask[:, 0])
 
 
 def mean_over_neighbours(per_agent: Tensor, defined: Tensor) -> Tensor:
@@ -905,7 +913,7 @@ class TailMetrics(nn.Module):
     ``forward`` computes the same values as the per-metric functions, fused for an exported
     graph of few nodes (see the module docstring): the shared per-step series are computed
     once, the intrinsic metrics' series are reduced by one masked mean (``_STEP_CHANNELS``,
-    ``_INTRINSIC_METRICS``), the target's ITTC and distances are column 0 of ``R_mac``'s
+    ``_INTRINSIC_METRICS``), the target's ITTC and distances are row 0 of ``R_mac``'s
     all-pairs tensors, R_lon and R_lat share their frame and risk function, and the per-step
     interactive series share one masked mean.
     """
@@ -982,33 +990,38 @@ class TailMetrics(nn.Module):
         if not torch.jit.is_tracing():  # shapes are fixed in a trace; checks would only warn
             _check_inputs(hist, hist_mask, agent_type, agent_size)
         mask = hist_mask if hist_mask.dtype == torch.bool else hist_mask != 0
-        observed = mask.unsqueeze(-1)  # [B, A, T, 1]
+        mask_t = _time_major(mask)  # [B, T, A]
         # Padded entries may hold anything (zeros by contract); zeroing them keeps every
         # function's value and gradient finite, so that masks can be multiplied in.
-        hist = torch.where(observed, hist, 0.0)
-        w = observed.to(hist.dtype)  # [B, A, T, 1] 0/1
-        vel = hist[..., 2:4]
+        components = torch.where(mask_t, _components(hist), 0.0)  # [6, B, T, A]
+        w_t = mask_t.to(hist.dtype)  # [B, T, A] 0/1
         dt = self.dt
 
+        # R_ni: every agent's C_v.
+        ax, ay = (_difference(components[k], dt) for k in (2, 3))  # [B, T-1, A]
+        pairs_t = _both_observed(w_t, time_dim=-2)  # [B, T-1, A]
+        c_v = safe_sqrt(masked_mean(ax * ax + ay * ay, pairs_t, dim=1))  # [B, A]
+        r_ni = mean_over_neighbours(c_v, pairs_t.sum(1) > 0.5).unsqueeze(-1)  # [B, 1]
+
         # Intrinsic: the target's per-step series (_STEP_CHANNELS), one masked mean.
-        acc = _difference(vel, dt)  # [B, A, T-1, 2]
-        pair_valid = _both_observed(w, time_dim=-2)  # [B, A, T-1, 1]
-        c_v = safe_sqrt(masked_mean(dot2(acc, acc, keepdim=True), pair_valid, dim=-2))  # R_ni
-        v0 = vel[:, 0]
+        target = components[..., 0].permute(1, 2, 0)  # [B, T, 6]
+        w0 = w_t[..., :1]  # [B, T, 1]
+        v0 = target[..., 2:4]
+        acc = _difference(v0, dt)  # [B, T-1, 2]
         speed_sq = dot2(v0, v0, keepdim=True)  # [B, T, 1]
         gates = speed_gate(speed_sq, self.min_speed)
-        rates = _angular_rates(hist[:, 0, :, 2:6], gates, dt, 2)  # [B, T-1, 2] C_vd's, omega
-        kappa = _curvature(v0[:, 1:], acc[:, 0], speed_sq[:, 1:], gates[:, 1:])  # [B, T-1, 1]
-        steps = torch.cat([acc[:, 0], rates, kappa], -1)  # [B, T-1, 5]
+        rates = _angular_rates(target[..., 2:6], gates, dt, 2)  # [B, T-1, 2] C_vd's, omega
+        kappa = _curvature(v0[:, 1:], acc, speed_sq[:, 1:], gates[:, 1:])  # [B, T-1, 1]
+        steps = torch.cat([acc, rates, kappa], -1)  # [B, T-1, 5]
         # (x[t] - x[t-1]) / dt, the second differences; the first entry is never valid.
         changes = (steps - _previous_step(steps)) / dt  # [B, T-1, 5]
-        gamma, pair_count = _autocovariance(v0, w[:, 0])
+        gamma, pair_count = _autocovariance(v0, w0)
         gamma_change, gamma_valid = _autocovariance_change(gamma, pair_count)  # [B, T-1]
-        valid = pair_valid[:, 0]  # [B, T-1, 1]
+        valid = _both_observed(w0, time_dim=-2)  # [B, T-1, 1]
         validity = torch.cat([valid, valid * _previous_step(valid), gamma_valid.unsqueeze(-1)],
                              -1)  # [B, T-1, 3]
-        x = torch.cat([steps, changes, gamma_change.unsqueeze(-1)], -1)  # [B, T-1, 11]
-        per_step = (x * x) @ _matrix(self.squares, hist) + x @ _matrix(self.values, hist)
+        series = torch.cat([steps, changes, gamma_change.unsqueeze(-1)], -1)  # [B, T-1, 11]
+        per_step = (series * series) @ _matrix(self.squares, hist) + series @ _matrix(self.values, hist)
         per_step = per_step / torch.sqrt(per_step * _vector(self.step_scale, hist)
                                          + _vector(self.step_eps, hist))  # [B, T-1, 8]
         per_step_valid = validity @ _matrix(self.metric_validity, hist)  # [B, T-1, 8]
@@ -1016,13 +1029,11 @@ class TailMetrics(nn.Module):
         intrinsic = means / torch.sqrt(means * _vector(self.mean_scale, hist)
                                        + _vector(self.mean_eps, hist))
 
-        # Interactive, time-major: the target's pair ITTC and distance are column 0 of R_mac's
-        # all pairs.
-        hist_t, w_t = _time_major(hist), _time_major(w)  # [B, T, A, 6], [B, T, A, 1]
-        ittc, dist_sq = _pair_inverse_ttc(hist_t[..., 0:4], self.min_dist_sq)  # [B, T, A, A]
-        target_pairs = _target_pair_mask(w_t)  # [B, T, A, 1]
-        pos_t = hist_t[..., 0:2]
-        risks = _rss_risks(pos_t - pos_t[:, :, :1], hist_t[..., 2:4], hist_t[:, :, :1, 4:6],
+        # Interactive: the target's pair ITTC and distance are row 0 of R_mac's all pairs.
+        x, y, vx, vy, cos, sin = (components[k] for k in range(6))
+        ittc, dist_sq = _pair_inverse_ttc(components[:4], self.min_dist_sq)
+        target_pairs = _target_pair_mask(w_t)
+        risks = _rss_risks(x - x[..., :1], y - y[..., :1], vx, vy, cos[..., :1], sin[..., :1],
                            agent_type, agent_size, reaction_time=self.reaction_time,
                            reaction_time_ped=self.reaction_time_ped, a_max=self.a_max,
                            b_min=self.b_min, b_max=self.b_max, alpha=self.alpha,
@@ -1030,13 +1041,12 @@ class TailMetrics(nn.Module):
                            lat_margin=self.lat_margin, alpha_lat=self.alpha_lat,
                            beta_lat=self.beta_lat, lane_half_width=self.lane_half_width,
                            alongside_window=self.alongside_window, softness=self.gate_softness)
-        pair_risks = torch.cat([ittc[..., :1], risks], -1) * target_pairs  # [B, T, A, 3]
-        density = _density_per_step(dist_sq[..., :1], target_pairs, self.radius,
+        pair_risks = torch.cat([ittc[:, :, 0].unsqueeze(0), risks], 0) * target_pairs
+        density = _density_per_step(dist_sq[:, :, 0], target_pairs, self.radius,
                                     self.density_softness)
-        per_step = torch.cat([pair_risks.amax(dim=2),  # R_ittc, R_lon, R_lat
-                              _conflict_per_step(ittc, w_t), density], -1)  # [B, T, 5]
-        interactive = masked_mean(per_step, w[:, 0], dim=-2)  # [B, 5]
-        r_ni = mean_over_neighbours(c_v, pair_valid.sum(-2) > 0.5)  # [B, 1]
+        per_step = torch.cat([pair_risks.amax(dim=-1),  # R_ittc, R_lon, R_lat: [3, B, T]
+                              torch.stack([_conflict_per_step(ittc, w_t), density])], 0)
+        interactive = masked_mean(per_step, w0[..., 0], dim=-1).transpose(0, 1)  # [B, 5]
         return torch.cat([intrinsic, interactive, r_ni], -1)
 
 
