@@ -1,7 +1,7 @@
 """The server's CPU per stream frame, offline: no sockets, no event loop, one thread.
 
 ``python -m bench.stream_frame_cost --model data/export/highway.onnx --data data/sim-highway [--batch N]``
-replays the frames the gRPC stream client would send (``StreamScript``, encoded as
+(``--streams 1 --size planner --every-target``: a planner's frames, every vehicle a target) replays the frames the gRPC stream client would send (``StreamScript``, encoded as
 ``saml.v1.Frame``) through what ``StreamPredict`` does with each one: parse the bytes, ingest and
 forecast (``process_frame``, over a real ``DataPlane``), build and encode the ``FrameResult``.
 Every stream first fills its history; then the frames are timed in blocks (one block = one frame
@@ -27,7 +27,7 @@ class FrameReplay:
     """``streams`` streams of encoded frames through one data plane."""
 
     def __init__(self, model: str, data: str, streams: int = 32, hz: float = 10.0, timed_frames: int = 50,
-                 size: str = "typical") -> None:
+                 size: str = "typical", every_target: bool = False) -> None:
         pb, _ = _proto()  # generated first where the checkout has no stubs yet
         from service.dataplane import DataPlane
         from service.grpc_server import lenient_parser
@@ -42,12 +42,13 @@ class FrameReplay:
         scenes = SceneBank(data).windows(size)
         if not scenes:
             raise ValueError(f"{data}: no {size!r} windows to replay")
-        scripts = [StreamScript(scenes[i % len(scenes)], hz) for i in range(streams)]
+        scripts = [StreamScript(scenes[i % len(scenes)], hz, every_target=every_target) for i in range(streams)]
         self.history_frames = max(s.history_frames(self.dataplane.profile) for s in scripts)
         self.frames = [[frame_message(s.frame(k)).SerializeToString()
                         for k in range(self.history_frames + timed_frames)] for s in scripts]
         self.states = [StreamState(self.dataplane.profile, settings) for _ in range(streams)]
         self.parse = lenient_parser(pb.Frame)
+        self.targets_forecast = 0
 
     def run(self, first: int, last: int, batch: int = 1) -> int:
         """Frames ``first..last-1`` of every stream, ``batch`` streams' frames of one moment per
@@ -68,6 +69,7 @@ class FrameReplay:
                 for answer in process_frames(jobs, self.dataplane):
                     frame_result_message(answer, None).SerializeToString()
                     forecast += bool(answer.predictions)
+                    self.targets_forecast += len(answer.predictions)
         return forecast
 
     def close(self) -> None:
@@ -78,6 +80,7 @@ def measure(replay: FrameReplay, block: int, blocks: int, batch: int = 1) -> dic
     """ms per frame of each timed block, after every stream's history is full."""
     start = replay.history_frames
     replay.run(0, start)
+    replay.targets_forecast = 0
     per_block, forecast = [], 0
     for b in range(blocks):
         k = start + b * block
@@ -86,7 +89,8 @@ def measure(replay: FrameReplay, block: int, blocks: int, batch: int = 1) -> dic
         per_block.append(1e3 * (time.perf_counter() - t) / (block * len(replay.states)))
     return {"streams": len(replay.states), "frames_per_call": batch, "frames_per_block": block * len(replay.states),
             "ms_per_frame": per_block, "min_ms_per_frame": min(per_block),
-            "forecast_share": forecast / (blocks * block * len(replay.states))}
+            "forecast_share": forecast / (blocks * block * len(replay.states)),
+            "targets_per_frame": replay.targets_forecast / (blocks * block * len(replay.states))}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -96,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--streams", type=int, default=32)
     ap.add_argument("--hz", type=float, default=10.0)
     ap.add_argument("--size", default="typical", help="window size replayed (default typical)")
+    ap.add_argument("--every-target", action="store_true",
+                    help="frames name no target, so every vehicle is forecast (a planner's frame)")
     ap.add_argument("--block", type=int, default=10, help="frames per stream in a timed block (default 10)")
     ap.add_argument("--blocks", type=int, default=5)
     ap.add_argument("--batch", type=int, default=1,
@@ -107,13 +113,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.streams < 1 or args.block < 1 or args.blocks < 1 or args.batch < 1:
         ap.error("--streams, --block, --blocks and --batch must be positive")
     replay = FrameReplay(args.model, args.data, args.streams, args.hz,
-                         timed_frames=args.block * (args.blocks + (1 if args.profile else 0)), size=args.size)
+                         timed_frames=args.block * (args.blocks + (1 if args.profile else 0)), size=args.size,
+                         every_target=args.every_target)
     try:
         figures = measure(replay, args.block, args.blocks, args.batch)
         print(f"{figures['frames_per_block']} frames per block: "
               + " ".join(f"{v:.3f}" for v in figures["ms_per_frame"])
               + f" ms/frame; min {figures['min_ms_per_frame']:.3f} ms "
-              f"({100 * figures['forecast_share']:.0f} % of the frames forecast)")
+              f"({100 * figures['forecast_share']:.0f} % of the frames forecast, "
+              f"{figures['targets_per_frame']:.1f} targets a frame)")
         if args.json:
             Path(args.json).write_text(json.dumps(figures, indent=2))
         if args.profile:

@@ -20,3 +20,14 @@ def test_frames_are_forecast_and_timed_per_block(tiny_checkpoint, scene_shards, 
     assert figures["min_ms_per_frame"] == min(figures["ms_per_frame"])
     assert figures["forecast_share"] == 1.0  # every timed frame comes after the history is full
     assert "ms/frame; min" in capsys.readouterr().out
+
+
+def test_every_target_frames_forecast_every_vehicle_with_history(tiny_checkpoint, scene_shards, tmp_path):
+    figures = {}
+    for flag in ([], ["--every-target"]):
+        out = tmp_path / f"cost{len(flag)}.json"
+        assert main(["--model", str(tiny_checkpoint), "--data", str(scene_shards), "--streams", "2",
+                     "--block", "2", "--blocks", "2", "--json", str(out), *flag]) == 0
+        figures[bool(flag)] = json.loads(out.read_text())
+    assert figures[False]["targets_per_frame"] == 1.0
+    assert figures[True]["targets_per_frame"] > 1.0 and figures[True]["forecast_share"] == 1.0
