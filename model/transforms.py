@@ -384,29 +384,19 @@ class LaneSegments:
         out = -(-np.maximum(resampled - 1, 1) // (seg_points - 1))  # len(range(0, m, seg_points - 1))
         return np.where(kept == 0, 0, np.where(kept == 1, 1, out))
 
-    def nearest(self, origin: np.ndarray, radius: float, max_lanes: int) -> np.ndarray:
-        """Indices of the ``max_lanes`` segments nearest to ``origin`` (by their closest point)
-        within ``radius``, nearest first."""
-        if len(self) == 0:
-            return np.zeros(0, dtype=np.int64)
-        d = np.hypot(self.points[..., 0] - origin[0], self.points[..., 1] - origin[1])
-        dist = np.where(self.mask, d, np.inf).min(axis=1)
-        order = np.argsort(dist, kind="stable")
-        return order[dist[order] <= radius][:max_lanes]
-
 
 def _agent_features(states: np.ndarray, valid: np.ndarray, origin: np.ndarray,
-                    theta: float) -> np.ndarray:
+                    theta: float | np.ndarray) -> np.ndarray:
     """``[..., T, 5]`` world states -> ``[..., T, 6]`` target-frame features (x, y, vx, vy,
-    cos h, sin h), zeros where invalid; any number of agents at once."""
-    feat = np.zeros((*states.shape[:-1], 6), dtype=np.float64)
-    if valid.any():
-        s = states[valid]
-        feat[valid, 0:2] = to_target_frame(s[:, 0:2], origin, theta)
-        feat[valid, 2:4] = rotate_vectors(s[:, 2:4], theta)
-        h = s[:, 4] - theta
-        feat[valid, 4], feat[valid, 5] = np.cos(h), np.sin(h)
-    return feat
+    cos h, sin h), zeros where invalid; any number of agents at once. ``origin [..., 2]`` and
+    ``theta`` broadcast against the states' leading axes (``[B, 1, 1, 2]``, ``[B, 1, 1]``: one
+    frame per target)."""
+    with np.errstate(invalid="ignore"):  # unobserved entries are NaN, and zeroed below
+        h = states[..., 4] - theta
+        feat = np.concatenate([to_target_frame(states[..., 0:2], origin, theta),
+                               rotate_vectors(states[..., 2:4], theta),
+                               np.cos(h)[..., None], np.sin(h)[..., None]], axis=-1)
+    return np.where(valid[..., None], feat, 0.0)
 
 
 def scene_history(scene: Scene, profile: Profile) -> tuple[np.ndarray, np.ndarray]:
@@ -457,68 +447,117 @@ def build_sample(scene: Scene, target_id: str, profile: Profile,
                  max_agents: int | None = None, max_lanes: int | None = None,
                  segments: LaneSegments | None = None,
                  history: tuple[np.ndarray, np.ndarray] | None = None) -> Sample:
-    """Target-centric padded sample of ``target_id`` in ``scene``.
+    """Target-centric padded sample of ``target_id`` in ``scene`` (``build_samples`` of one)."""
+    return build_samples(scene, [target_id], profile, max_agents, max_lanes, segments, history)[0]
+
+
+def build_samples(scene: Scene, target_ids: list[str], profile: Profile,
+                  max_agents: int | None = None, max_lanes: int | None = None,
+                  segments: LaneSegments | None = None,
+                  history: tuple[np.ndarray, np.ndarray] | None = None) -> list[Sample]:
+    """Target-centric padded samples of ``target_ids`` in ``scene``, vectorised over the targets
+    (a planner's frame asks for every vehicle of a scene).
 
     Neighbours are the agents observed at some history step, nearest (at the current frame, or
     their last observed step) first, within ``profile.radius``; lanes are cut into segments
     (``LaneSegments``, which callers may compute once per map and pass in) and the nearest
     ``max_lanes`` segments within the radius kept; ``Sample.lane_index`` says which. ``history``:
-    ``scene_history(scene, profile)``, which callers with several targets compute once.
+    ``scene_history(scene, profile)``, which callers that build samples of a scene in several
+    calls compute once. Each target's arrays are those of building it alone: the same float64
+    operations, element by element.
     """
     max_agents = profile.max_agents if max_agents is None else max_agents
     max_lanes = profile.max_lanes if max_lanes is None else max_lanes
-    tf = future_times(scene.t_now, profile)
-    full_target = scene.agent(target_id)
+    tracks = [scene.agent(tid) for tid in target_ids]
     all_states, all_valid = scene_history(scene, profile) if history is None else history
-    k = next(i for i, a in enumerate(scene.agents) if a.id == target_id)
-    t_states, t_valid = all_states[k], all_valid[k]
-    if not t_valid[-1]:
-        raise ValueError(f"scene {scene.scene_id!r}: target {target_id!r} is not observed at "
-                         f"t_now={scene.t_now:.3f}")
-    origin = t_states[-1, 0:2].copy()
-    theta = float(t_states[-1, 4])
-
-    # neighbours: observed at some history step, nearest (at their last observed step) first
-    candidate = all_valid.any(axis=1)
-    candidate[k] = False
-    last = all_valid.shape[1] - 1 - np.argmax(all_valid[:, ::-1], axis=1)
-    last_xy = all_states[np.arange(len(scene.agents)), last, 0:2]
-    dist = np.hypot(last_xy[:, 0] - origin[0], last_xy[:, 1] - origin[1])
-    near = np.flatnonzero(candidate & (dist <= profile.radius))
-    near = near[np.argsort(dist[near], kind="stable")][:max_agents]
-    order = np.concatenate([[k], near]).astype(np.int64)  # the target first, then its neighbours
-
-    A, T = 1 + max_agents, profile.history_steps
-    hist = np.zeros((A, T, 6))
-    mask = np.zeros((A, T), dtype=bool)
-    atype = np.full(A, AGENT_TYPE_INDEX["unknown"], dtype=np.int64)
-    size = np.zeros((A, 2))
-    n = order.size
-    hist[:n] = _agent_features(all_states[order], all_valid[order], origin, theta)
-    mask[:n] = all_valid[order]
-    for i, j in enumerate(order):
-        a = scene.agents[j]
-        atype[i] = AGENT_TYPE_INDEX[a.type]
-        size[i] = (a.length, a.width)
-
-    fut = np.zeros((profile.future_steps, 2))
-    f_xy, f_valid = _future_positions(full_target, tf)
-    if f_valid.any():
-        fut[f_valid] = to_target_frame(f_xy[f_valid], origin, theta)
+    row = {a.id: i for i, a in enumerate(scene.agents)}
+    ks = np.array([row[tid] for tid in target_ids], dtype=np.int64)
+    for tid, k in zip(target_ids, ks):
+        if not all_valid[k, -1]:
+            raise ValueError(f"scene {scene.scene_id!r}: target {tid!r} is not observed at "
+                             f"t_now={scene.t_now:.3f}")
+    origins = all_states[ks, -1, 0:2].copy()  # [B, 2]
+    thetas = all_states[ks, -1, 4].copy()  # [B]
+    order, used = _neighbour_order(all_states, all_valid, ks, origins, profile.radius, max_agents)
+    hist, mask = _target_features(all_states, all_valid, order, used, origins, thetas)
+    types = np.array([AGENT_TYPE_INDEX[a.type] for a in scene.agents] + [AGENT_TYPE_INDEX["unknown"]])
+    sizes = np.array([(a.length, a.width) for a in scene.agents] + [(0.0, 0.0)])
+    padded = np.where(used, order, len(scene.agents))  # the padding row of types / sizes
+    atype, size = types[padded].astype(np.int64), sizes[padded].astype(np.float32)
 
     segments = LaneSegments.of(scene.lanes, profile) if segments is None else segments
-    index = segments.nearest(origin, profile.radius, max_lanes)
-    lanes = np.zeros((max_lanes, profile.lane_points, 2), dtype=np.float32)
-    lane_mask = np.zeros((max_lanes, profile.lane_points), dtype=bool)
-    if index.size:
-        m = segments.mask[index]
-        lanes[:index.size] = np.where(m[..., None], to_target_frame(segments.points[index], origin, theta), 0.0)
-        lane_mask[:index.size] = m
-    lane_index = np.full(max_lanes, -1, dtype=np.int64)
-    lane_index[:index.size] = index
-    return Sample(hist.astype(np.float32), mask, atype, size.astype(np.float32), lanes,
-                  lane_mask, fut.astype(np.float32), f_valid, origin, theta, scene.t_now,
-                  scene.scene_id, target_id, lane_index=lane_index)
+    lane_index, lanes, lane_mask = _target_lanes(segments, origins, thetas, profile.radius, max_lanes,
+                                                     profile.lane_points)
+    tf = future_times(scene.t_now, profile)
+    samples = []
+    for b, (tid, track) in enumerate(zip(target_ids, tracks)):
+        origin, theta = origins[b], float(thetas[b])
+        fut = np.zeros((profile.future_steps, 2))
+        f_xy, f_valid = _future_positions(track, tf)
+        if f_valid.any():
+            fut[f_valid] = to_target_frame(f_xy[f_valid], origin, theta)
+        samples.append(Sample(hist[b], mask[b], atype[b], size[b], lanes[b], lane_mask[b],
+                              fut.astype(np.float32), f_valid, origin, theta, scene.t_now,
+                              scene.scene_id, tid, lane_index=lane_index[b]))
+    return samples
+
+
+def _neighbour_order(states: np.ndarray, valid: np.ndarray, ks: np.ndarray, origins: np.ndarray,
+                     radius: float, max_agents: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each target's agent rows, the target first, then its neighbours nearest first: agents
+    observed at some history step, within ``radius`` of the target at their last observed step,
+    at most ``max_agents``. ``states [N, T, 5]``, ``valid [N, T]``, ``ks [B]`` the targets' rows,
+    ``origins [B, 2]`` -> rows ``[B, 1 + max_agents]`` (0 where unused) and their use (bool)."""
+    B, N = ks.size, valid.shape[0]
+    last = valid.shape[1] - 1 - np.argmax(valid[:, ::-1], axis=1)
+    last_xy = states[np.arange(N), last, 0:2]  # [N, 2]
+    dist = np.hypot(last_xy[None, :, 0] - origins[:, None, 0], last_xy[None, :, 1] - origins[:, None, 1])
+    candidate = np.repeat(valid.any(axis=1)[None], B, axis=0)
+    candidate[np.arange(B), ks] = False
+    with np.errstate(invalid="ignore"):  # NaN distances of agents never observed: not candidates
+        candidate &= dist <= radius
+    near = np.argsort(np.where(candidate, dist, np.inf), axis=1, kind="stable")[:, :max_agents]
+    count = np.minimum(candidate.sum(axis=1), max_agents)
+    order = np.zeros((B, 1 + max_agents), dtype=np.int64)
+    order[:, 0], order[:, 1:1 + near.shape[1]] = ks, near
+    used = np.arange(1 + max_agents)[None] <= count[:, None]
+    return np.where(used, order, 0), used
+
+
+def _target_features(states: np.ndarray, valid: np.ndarray, order: np.ndarray, used: np.ndarray,
+                     origins: np.ndarray, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The agents of ``order [B, A]`` (where ``used``) in each target's frame: ``hist [B, A, T,
+    6]`` float32 (``_agent_features``, zeros where unobserved or unused) and ``mask [B, A, T]``."""
+    mask = valid[order] & used[..., None]
+    per_target = (slice(None), None, None)
+    feat = _agent_features(states[order], mask, origins[per_target], thetas[per_target])
+    return feat.astype(np.float32), mask
+
+
+def _target_lanes(segments: LaneSegments, origins: np.ndarray, thetas: np.ndarray, radius: float,
+                  max_lanes: int, lane_points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each target's ``max_lanes`` nearest segments (by their closest point) within ``radius``,
+    nearest first, in its frame: ``lane_index [B, L]`` (-1: padding), points ``[B, L, P, 2]`` float32 and mask
+    ``[B, L, P]``."""
+    B, P = origins.shape[0], lane_points
+    lane_index = np.full((B, max_lanes), -1, dtype=np.int64)
+    lanes = np.zeros((B, max_lanes, P, 2), dtype=np.float32)
+    lane_mask = np.zeros((B, max_lanes, P), dtype=bool)
+    if len(segments) == 0:
+        return lane_index, lanes, lane_mask
+    pts = segments.points[None]  # [1, S, P, 2]
+    o = origins[:, None, None, :]  # [B, 1, 1, 2]
+    d = np.hypot(pts[..., 0] - o[..., 0], pts[..., 1] - o[..., 1])  # [B, S, P]
+    dist = np.where(segments.mask[None], d, np.inf).min(axis=2)  # [B, S]
+    near = np.argsort(np.where(dist <= radius, dist, np.inf), axis=1, kind="stable")[:, :max_lanes]
+    used = np.arange(near.shape[1])[None] < np.minimum((dist <= radius).sum(axis=1), max_lanes)[:, None]
+    m = segments.mask[near] & used[..., None]  # [B, L', P]
+    local = to_target_frame(segments.points[near], o, thetas[:, None, None])
+    L = near.shape[1]
+    lanes[:, :L] = np.where(m[..., None], local, 0.0)
+    lane_mask[:, :L] = m
+    lane_index[:, :L] = np.where(used, near, -1)
+    return lane_index, lanes, lane_mask
 
 
 @dataclass

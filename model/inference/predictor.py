@@ -1,8 +1,8 @@
 """One ``Predictor`` (scene in, predictions out) over three backends: eager PyTorch, TorchScript
 and ONNX Runtime. REST, gRPC and the benchmarks all call it.
 
-The pipeline per call: ``transforms.build_sample`` per target (its frame, resampled to the
-profile, padded; ``Predictor.prepare``) -> ``collate`` -> agent and lane slots no target uses
+The pipeline per call: ``transforms.build_samples`` over the targets (each in its frame,
+resampled to the profile, padded; ``Predictor.prepare``) -> ``collate`` -> agent and lane slots no target uses
 trimmed (``trim_padding``) -> backend -> outputs back to the caller's frame (positions and
 absolute future times) with modes sorted by probability (``Predictor.run_prepared``).
 
@@ -29,8 +29,7 @@ from model.inference.device import check_device, onnx_providers, torch_device
 from model.config import Profile, get_profile
 from model.saml.tail_metrics import METRIC_NAMES
 from model.scene import Batch, Lane, Scene
-from model.transforms import (LaneSegments, Sample, build_sample, collate, from_target_frame, future_times,
-                              scene_history)
+from model.transforms import LaneSegments, Sample, build_samples, collate, from_target_frame, future_times
 
 OUTPUT_NAMES = ("loc", "scale", "prob", "ti", "ti_std", "metrics", "category")
 INPUT_NAMES = ("hist", "hist_mask", "agent_type", "agent_size", "lanes", "lane_mask")
@@ -449,9 +448,7 @@ class Predictor:
             return PreparedCall([], [], k, mc, None, 0.0)
         segments, shapes = cache.get(scene.lanes, self.profile, self.backend) if cache is not None \
             else (LaneSegments.of(scene.lanes, self.profile), None)
-        history = scene_history(scene, self.profile)  # shared by every target of the scene
-        samples = [build_sample(scene, tid, self.profile, segments=segments, history=history)
-                   for tid in targets]
+        samples = build_samples(scene, list(targets), self.profile, segments=segments)
         lane_shapes = None if shapes is None else self._gather_shapes(samples, shapes)
         return PreparedCall(samples, list(targets), k, mc, lane_shapes, time.perf_counter() - t0)
 

@@ -201,3 +201,32 @@ def test_every_target_of_a_scene_gets_the_sample_it_gets_alone():
     origin, theta = np.array([3.0, -1.0]), 0.7
     per_agent = np.stack([_agent_features(states[i], valid[i], origin, theta) for i in range(len(agents))])
     np.testing.assert_array_equal(_agent_features(states, valid, origin, theta), per_agent)
+
+
+def test_samples_built_together_equal_the_samples_built_one_by_one():
+    """``build_samples`` (a planner's frame: every vehicle a target) selects neighbours and lanes
+    and transforms them for all targets at once; each target's arrays are those it gets alone,
+    also where a target has more neighbours than ``max_agents`` or more lanes than ``max_lanes``,
+    or neighbours and lanes beyond the radius."""
+    from model.transforms import build_samples
+
+    agents = [straight_track(f"v{i}", 15.0 * i - 40.0, 3.5 * (i % 3), 18.0 + i, 0.3 * (i % 2 - 0.5))
+              for i in range(8)]
+    agents.append(straight_track("far", 900.0, 0.0, 10.0, 0.0))
+    agents.append(straight_track("late", 5.0, -6.0, 1.2, 0.8, t0=3.0, type="pedestrian"))
+    lanes = [Lane(f"l{k}", np.array([[-150.0, 3.5 * k], [250.0, 3.5 * k]])) for k in range(4)]
+    lanes.append(Lane("far", np.array([[2000.0, 0.0], [2100.0, 0.0]])))
+    scene = Scene("s", agents, lanes, [a.id for a in agents[:-1]], t_now=4.0)
+    for max_agents, max_lanes in ((3, 5), (None, None)):
+        together = build_samples(scene, scene.target_ids, HW, max_agents=max_agents, max_lanes=max_lanes)
+        assert [s.target_id for s in together] == scene.target_ids
+        for got in together:
+            alone = build_sample(scene, got.target_id, HW, max_agents=max_agents, max_lanes=max_lanes)
+            for name in ("hist", "hist_mask", "agent_type", "agent_size", "lanes", "lane_mask", "lane_index",
+                         "fut", "fut_mask", "origin"):
+                np.testing.assert_array_equal(getattr(got, name), getattr(alone, name), err_msg=name)
+            assert got.theta == alone.theta
+    capped = build_samples(scene, ["v0"], HW, max_agents=3, max_lanes=5)[0]
+    assert capped.hist_mask.any(-1).sum() == 4 and (capped.lane_index >= 0).sum() == 5
+    with pytest.raises(ValueError, match="not observed"):
+        build_samples(Scene("s", agents, lanes, [], t_now=2.0), ["late"], HW)
