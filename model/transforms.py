@@ -227,8 +227,9 @@ def history_states(agents: list[AgentTrack], t_now: float, times: np.ndarray) ->
     return states, valid
 
 
-def to_target_frame(xy: np.ndarray, origin: np.ndarray, theta: float) -> np.ndarray:
-    """World ``[..., 2]`` -> target frame (translate to ``origin``, rotate by ``-theta``)."""
+def to_target_frame(xy: np.ndarray, origin: np.ndarray, theta: float | np.ndarray) -> np.ndarray:
+    """World ``[..., 2]`` -> target frame (translate to ``origin``, rotate by ``-theta``; an
+    array ``theta`` broadcasts against ``xy[..., 0]``)."""
     c, s = np.cos(theta), np.sin(theta)
     d = np.asarray(xy) - origin
     return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
@@ -250,7 +251,7 @@ def from_target_frame(xy: np.ndarray | torch.Tensor, origin, theta):
     return lib.stack([x, y], -1)
 
 
-def rotate_vectors(v: np.ndarray, theta: float) -> np.ndarray:
+def rotate_vectors(v: np.ndarray, theta: float | np.ndarray) -> np.ndarray:
     """Rotate vectors ``[..., 2]`` by ``-theta`` (world -> target frame, no translation)."""
     c, s = np.cos(theta), np.sin(theta)
     return np.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1]], axis=-1)
@@ -385,18 +386,21 @@ class LaneSegments:
         return np.where(kept == 0, 0, np.where(kept == 1, 1, out))
 
 
-def _agent_features(states: np.ndarray, valid: np.ndarray, origin: np.ndarray,
-                    theta: float | np.ndarray) -> np.ndarray:
-    """``[..., T, 5]`` world states -> ``[..., T, 6]`` target-frame features (x, y, vx, vy,
-    cos h, sin h), zeros where invalid; any number of agents at once. ``origin [..., 2]`` and
-    ``theta`` broadcast against the states' leading axes (``[B, 1, 1, 2]``, ``[B, 1, 1]``: one
-    frame per target)."""
-    with np.errstate(invalid="ignore"):  # unobserved entries are NaN, and zeroed below
-        h = states[..., 4] - theta
-        feat = np.concatenate([to_target_frame(states[..., 0:2], origin, theta),
-                               rotate_vectors(states[..., 2:4], theta),
-                               np.cos(h)[..., None], np.sin(h)[..., None]], axis=-1)
-    return np.where(valid[..., None], feat, 0.0)
+def _agent_features(states: np.ndarray, valid: np.ndarray, origins: np.ndarray,
+                    thetas: np.ndarray) -> np.ndarray:
+    """``[B, A, T, 5]`` world states -> ``[B, A, T, 6]`` features in target b's frame (x, y,
+    vx, vy, cos h, sin h; ``origins [B, 2]``, ``thetas [B]``), zeros where invalid. Only the
+    valid entries are transformed, each with its own target's frame."""
+    feat = np.zeros((*states.shape[:-1], 6), dtype=np.float64)
+    if valid.any():
+        s = states[valid]
+        target = np.nonzero(valid)[0]
+        origin, theta = origins[target], thetas[target]
+        feat[valid, 0:2] = to_target_frame(s[:, 0:2], origin, theta)
+        feat[valid, 2:4] = rotate_vectors(s[:, 2:4], theta)
+        h = s[:, 4] - theta
+        feat[valid, 4], feat[valid, 5] = np.cos(h), np.sin(h)
+    return feat
 
 
 def scene_history(scene: Scene, profile: Profile) -> tuple[np.ndarray, np.ndarray]:
@@ -529,9 +533,10 @@ def _target_features(states: np.ndarray, valid: np.ndarray, order: np.ndarray, u
     """The agents of ``order [B, A]`` (where ``used``) in each target's frame: ``hist [B, A, T,
     6]`` float32 (``_agent_features``, zeros where unobserved or unused) and ``mask [B, A, T]``."""
     mask = valid[order] & used[..., None]
-    per_target = (slice(None), None, None)
-    feat = _agent_features(states[order], mask, origins[per_target], thetas[per_target])
-    return feat.astype(np.float32), mask
+    n = int(used.sum(axis=1).max())  # the slots some target uses; the rest stay zeros
+    hist = np.zeros((*mask.shape, 6), dtype=np.float32)
+    hist[:, :n] = _agent_features(states[order[:, :n]], mask[:, :n], origins, thetas)
+    return hist, mask
 
 
 def _target_lanes(segments: LaneSegments, origins: np.ndarray, thetas: np.ndarray, radius: float,
@@ -549,8 +554,9 @@ def _target_lanes(segments: LaneSegments, origins: np.ndarray, thetas: np.ndarra
     o = origins[:, None, None, :]  # [B, 1, 1, 2]
     d = np.hypot(pts[..., 0] - o[..., 0], pts[..., 1] - o[..., 1])  # [B, S, P]
     dist = np.where(segments.mask[None], d, np.inf).min(axis=2)  # [B, S]
-    near = np.argsort(np.where(dist <= radius, dist, np.inf), axis=1, kind="stable")[:, :max_lanes]
-    used = np.arange(near.shape[1])[None] < np.minimum((dist <= radius).sum(axis=1), max_lanes)[:, None]
+    count = np.minimum((dist <= radius).sum(axis=1), max_lanes)
+    near = np.argsort(np.where(dist <= radius, dist, np.inf), axis=1, kind="stable")[:, :int(count.max())]
+    used = np.arange(near.shape[1])[None] < count[:, None]
     m = segments.mask[near] & used[..., None]  # [B, L', P]
     local = to_target_frame(segments.points[near], o, thetas[:, None, None])
     L = near.shape[1]

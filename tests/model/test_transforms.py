@@ -199,8 +199,10 @@ def test_every_target_of_a_scene_gets_the_sample_it_gets_alone():
     states, valid = history
     assert not valid[-1, 0] and valid[-1, -1]  # the late agent: observed for the last second only
     origin, theta = np.array([3.0, -1.0]), 0.7
-    per_agent = np.stack([_agent_features(states[i], valid[i], origin, theta) for i in range(len(agents))])
-    np.testing.assert_array_equal(_agent_features(states, valid, origin, theta), per_agent)
+    frame = origin[None], np.array([theta])
+    per_agent = np.stack([_agent_features(states[None, i:i + 1], valid[None, i:i + 1], *frame)[0, 0]
+                          for i in range(len(agents))])
+    np.testing.assert_array_equal(_agent_features(states[None], valid[None], *frame)[0], per_agent)
 
 
 def test_samples_built_together_equal_the_samples_built_one_by_one():
