@@ -7,7 +7,8 @@
 - ``resample_track``: linear interpolation of a track onto the model's time grid.
 - ``to_target_frame`` / ``from_target_frame``: origin at the target's last observed position,
   x along its heading.
-- ``build_sample`` and ``collate``: padding and masks for a DataLoader.
+- ``build_samples`` (every target of a scene at once; ``build_sample`` of one) and ``collate``:
+  padding and masks for a DataLoader.
 """
 
 from __future__ import annotations
@@ -490,8 +491,8 @@ def build_samples(scene: Scene, target_ids: list[str], profile: Profile,
     atype, size = types[padded].astype(np.int64), sizes[padded].astype(np.float32)
 
     segments = LaneSegments.of(scene.lanes, profile) if segments is None else segments
-    lane_index, lanes, lane_mask = _target_lanes(segments, origins, thetas, profile.radius, max_lanes,
-                                                     profile.lane_points)
+    lane_index, lanes, lane_mask = _target_lanes(segments, origins, thetas, profile.radius,
+                                                 max_lanes, profile.lane_points)
     tf = future_times(scene.t_now, profile)
     samples = []
     for b, (tid, track) in enumerate(zip(target_ids, tracks)):
