@@ -471,6 +471,8 @@ def build_samples(scene: Scene, target_ids: list[str], profile: Profile,
     calls compute once. Each target's arrays are those of building it alone: the same float64
     operations, element by element.
     """
+    if not target_ids:
+        return []
     max_agents = profile.max_agents if max_agents is None else max_agents
     max_lanes = profile.max_lanes if max_lanes is None else max_lanes
     tracks = [scene.agent(tid) for tid in target_ids]

@@ -232,3 +232,4 @@ def test_samples_built_together_equal_the_samples_built_one_by_one():
     assert capped.hist_mask.any(-1).sum() == 4 and (capped.lane_index >= 0).sum() == 5
     with pytest.raises(ValueError, match="not observed"):
         build_samples(Scene("s", agents, lanes, [], t_now=2.0), ["late"], HW)
+    assert build_samples(scene, [], HW) == []
