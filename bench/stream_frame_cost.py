@@ -1,7 +1,8 @@
 """The server's CPU per stream frame, offline: no sockets, no event loop, one thread.
 
 ``python -m bench.stream_frame_cost --model data/export/highway.onnx --data data/sim-highway [--batch N]``
-(``--streams 1 --size planner --every-target``: a planner's frames, every vehicle a target) replays the frames the gRPC stream client would send (``StreamScript``, encoded as
+(``--streams 1 --size planner --every-target``: a planner's frames, every vehicle a target)
+replays the frames the gRPC stream client would send (``StreamScript``, encoded as
 ``saml.v1.Frame``) through what ``StreamPredict`` does with each one: parse the bytes, ingest and
 forecast (``process_frame``, over a real ``DataPlane``), build and encode the ``FrameResult``.
 Every stream first fills its history; then the frames are timed in blocks (one block = one frame

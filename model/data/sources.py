@@ -28,7 +28,7 @@ from torch.utils.data import ConcatDataset, Dataset
 from model.config import Profile, get_profile
 from model.data.shards import MANIFEST, ShardDataset, read_manifest
 from model.scene import Scene
-from model.transforms import Sample, build_sample
+from model.transforms import Sample, build_samples
 
 SOURCES: dict[str, str] = {
     "sim": "model.data.sim",
@@ -107,9 +107,8 @@ def iter_scenes(spec: str, profile: Profile, split: str | None = None,
 
 
 def scene_samples(scenes: Iterator[Scene], profile: Profile) -> Iterator[Sample]:
-    for scene in scenes:
-        for tid in scene.target_ids:
-            yield build_sample(scene, tid, profile)
+    for scene in scenes:  # a scene's history and lane segments, once for all its targets
+        yield from build_samples(scene, scene.target_ids, profile)
 
 
 def dataset_profile(spec: str) -> str | None:
