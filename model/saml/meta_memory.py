@@ -175,7 +175,15 @@ class MetaMemory(nn.Module):
     @torch.no_grad()
     def momentum_update(self, features: Tensor, ti: Tensor) -> None:
         """TI-weighted momentum update (appendix C), in place, for classes present in the batch:
-        ``M_c <- eta M_c + (1 - eta) sum_{f in B_c} exp(TI_f) f / sum_{f in B_c} exp(TI_f)``.
+        ``M_c <- eta M_c + (1 - eta) sum_{f in B_c} exp(TI_f) f / sum_{f in B_c} exp(TI_f)``,
+        then the TI thresholds follow the batch's quantiles with the same momentum:
+        ``thr <- eta thr + (1 - eta) quantile(TI, (1 .. C-1) / C)``.
+
+        The categories are the TI's percentiles (appendix C), and the TI moves while ``L_ti``
+        trains it: thresholds fixed at :meth:`initialise` would leave the middle categories
+        empty, their prototypes frozen at the untrained model's class means, and the service's
+        tail categories skewed. A sample joins the prototype of the category it was given with
+        the thresholds before this update (the one its forward pass and ``L_sep`` used).
 
         The weights are computed as ``exp(TI - max_{B_c} TI)`` (same ratio, no overflow).
         Classes absent from the batch keep their prototype. Training mode only.
@@ -202,6 +210,9 @@ class MetaMemory(nn.Module):
         updated = self.momentum * self.memory + (1.0 - self.momentum) * weighted_mean
         present = member.any(dim=0).unsqueeze(-1)
         self.memory.copy_(torch.where(present, updated, self.memory))
+        q = torch.arange(1, c, dtype=ti.dtype, device=ti.device) / c
+        batch_thresholds = torch.quantile(ti, q).to(self.percentiles.dtype)
+        self.percentiles.mul_(self.momentum).add_((1.0 - self.momentum) * batch_thresholds)
 
     # ----------------------------------------------------------------------------- L_proto
     @staticmethod

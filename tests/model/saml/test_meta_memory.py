@@ -314,3 +314,18 @@ def test_inner_step_exports_to_onnx_and_matches(tmp_path: Path) -> None:
     for g, w in zip(got, want):
         torch.testing.assert_close(torch.from_numpy(g), w, rtol=1e-5, atol=1e-5)
     assert (want[1] - module.memory).abs().max().item() > 1e-4  # the inner step is in the graph
+
+
+def test_momentum_update_thresholds_follow_a_moving_tail_index() -> None:
+    """The TI drifts while it trains: the categories stay its quintiles, none of them empty."""
+    module = _memory(memory_momentum=0.9).train()
+    features = torch.randn(256, D, generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        module.percentiles.copy_(torch.tensor([0.72, 0.74]))  # set for an untrained TI
+    gen = torch.Generator().manual_seed(1)
+    for _ in range(60):
+        ti = 3.0 * torch.rand(256, generator=gen)
+        module.momentum_update(features, ti)
+    torch.testing.assert_close(module.percentiles, torch.tensor([1.0, 2.0]), atol=0.08, rtol=0.0)
+    shares = torch.bincount(module.categories(3.0 * torch.rand(3000, generator=gen)), minlength=3) / 3000
+    assert bool((shares > 0.28).all()), shares
