@@ -84,6 +84,12 @@ def build_card(ckpt: str | Path, data: str, summary: dict[str, Any] | None, data
     }
 
 
+def write_card_files(folder: Path, card: dict[str, Any]) -> None:
+    """``card.json`` and its rendering ``card.md`` in ``folder``."""
+    (folder / "card.json").write_text(json.dumps(card, indent=2) + "\n")
+    (folder / "card.md").write_text(format_card(card))
+
+
 def format_card(c: dict[str, Any]) -> str:
     t = c["training"]
     lines = [f"# SAML model card: {c['profile']}", "",
@@ -95,6 +101,12 @@ def format_card(c: dict[str, Any]) -> str:
              f"- reproduce: `{c['reproduce']}`"]
     if t.get("samples_seen"):
         lines.append(f"- samples seen: {t['samples_seen']}")
+    if c.get("tail_thresholds_refit"):
+        r = c["tail_thresholds_refit"]
+        lines.append(f"- tail-category thresholds refit to the TI's quintiles on {r['windows']} training "
+                     f"windows (`python -m model.training.tail_thresholds`): "
+                     f"{', '.join(f'{x:.3f}' for x in r['after']['thresholds'])}; the shares of categories "
+                     f"0..{len(r['before']['shares']) - 1} were {', '.join(f'{x:.1%}' for x in r['before']['shares'])}")
     lines += ["", *_comparison_table("test", c["test"])]
     if t.get("curve"):
         lines += ["", "Learning curve (validation split, ratios to constant velocity):", "",
@@ -133,8 +145,7 @@ def write_card(ckpt: str | Path, data: str, summary_json: str | None, datacard_j
     summary = json.loads(Path(summary_json).read_text()) if summary_json else None
     datacard = json.loads(Path(datacard_json).read_text()) if datacard_json else None
     card = build_card(ckpt, data, summary, datacard, command, real, heldout, compare)
-    (ckpt.parent / "card.json").write_text(json.dumps(card, indent=2) + "\n")
-    (ckpt.parent / "card.md").write_text(format_card(card))
+    write_card_files(ckpt.parent, card)
     raw = torch.load(ckpt, map_location="cpu", weights_only=False)
     raw["card"] = card
     assert state_manifest(raw["state_dict"], raw["config"])["weights_sha256"] == raw["manifest"]["weights_sha256"]
