@@ -104,7 +104,7 @@ def format_card(c: dict[str, Any]) -> str:
     if c.get("tail_thresholds_refit"):
         r = c["tail_thresholds_refit"]
         lines.append(f"- tail-category thresholds refit to the TI's quintiles on {r['windows']} training "
-                     f"windows (`python -m model.training.tail_thresholds`): "
+                     f"windows of `{r['data']}` (`python -m model.training.tail_thresholds`): "
                      f"{', '.join(f'{x:.3f}' for x in r['after']['thresholds'])}; the shares of categories "
                      f"0..{len(r['before']['shares']) - 1} were {', '.join(f'{x:.1%}' for x in r['before']['shares'])}")
     lines += ["", *_comparison_table("test", c["test"])]
