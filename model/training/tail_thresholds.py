@@ -26,7 +26,7 @@ from model.inference.checkpoint import load_checkpoint, save_checkpoint, state_m
 from model.saml.saml import SAML
 from model.saml.tail_metrics import NUM_INTRINSIC
 from model.training.card import write_card_files
-from model.training.trainer import _subset, tail_metrics_of
+from model.training.trainer import seeded_subset, tail_metrics_of
 
 
 @torch.no_grad()
@@ -51,7 +51,7 @@ def refit_tail_thresholds(checkpoint: str, data: str, out: str | None = None,
     net = loaded.model
     if not isinstance(net, SAML):
         raise TypeError(f"{checkpoint}: not a SAML checkpoint")
-    ds = _subset(open_dataset(data, loaded.cfg.profile, "train"), max_windows, seed)
+    ds = seeded_subset(open_dataset(data, loaded.cfg.profile, "train"), max_windows, seed)
     metrics, _ = tail_metrics_of(net, ds, progress=True)
     if len(metrics) == 0:
         raise ValueError(f"{data}: no training windows")

@@ -166,7 +166,8 @@ def _concat(specs: list[str], profile: str, split: str, stride_s: float = 1.0) -
     return parts[0] if len(parts) == 1 else ConcatDataset(parts)
 
 
-def _subset(ds: Dataset, n: int | None, seed: int) -> Dataset:
+def seeded_subset(ds: Dataset, n: int | None, seed: int) -> Dataset:
+    """``n`` windows of ``ds`` drawn without replacement by ``seed``, in order; all when None."""
     if n is None or len(ds) <= n:
         return ds
     idx = np.random.default_rng(seed).choice(len(ds), n, replace=False)
@@ -407,11 +408,11 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     rank, world = _dist_info()
     seed_everything(tc.seed)
     profile = get_profile(tc.profile)
-    train_ds = _subset(_concat(tc.data, tc.profile, "train", tc.train_stride_s), tc.max_train_samples, tc.seed)
+    train_ds = seeded_subset(_concat(tc.data, tc.profile, "train", tc.train_stride_s), tc.max_train_samples, tc.seed)
     val_ds = None  # sources without a validation split: best.pt tracks the training loss
     if tc.val_max_samples != 0:
         try:
-            val_ds = _subset(_concat(tc.data, tc.profile, "val"), tc.val_max_samples, tc.seed + 1)
+            val_ds = seeded_subset(_concat(tc.data, tc.profile, "val"), tc.val_max_samples, tc.seed + 1)
         except ValueError:
             pass
     batch_size = tc.batch_size or profile.batch_size
