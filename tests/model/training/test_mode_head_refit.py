@@ -41,7 +41,9 @@ def test_the_refit_learns_the_winner_takes_all_label_on_its_own_features(trained
     net = load_checkpoint(str(trained / "best.pt")).model
     train_ds = open_dataset(f"sim:{shards}", "highway", "train")
     feats, ade = decoder_inputs(net, train_ds, 10_000)
-    refit_mode_head(net, train_ds, train_ds, RefitConfig(epochs=200, batch_size=64))
+    # 200 epochs leave the fit short of convergence (0.37-0.42 against a base rate of 0.33-0.35,
+    # depending on the features); 400 reach 0.46-0.48 on the same models
+    refit_mode_head(net, train_ds, train_ds, RefitConfig(epochs=400, batch_size=64))
     with torch.no_grad():
         logits = net.decoder.mode_head(feats)[..., 0]
     # scored on the windows it was fitted on: the classifier must beat always naming the most
