@@ -134,6 +134,13 @@ class MetaMemory(nn.Module):
         """
         return (ti.unsqueeze(-1) > self.percentiles.to(ti.dtype)).sum(dim=-1)
 
+    def quantile_thresholds(self, ti: Tensor) -> Tensor:
+        """``[C-1]`` quantiles ``1/C .. (C-1)/C`` of ``ti [N]``: thresholds that make the
+        categories the TI's percentiles (appendix C), in the thresholds' dtype."""
+        c = self.num_categories
+        ti = ti.to(self.percentiles.dtype)
+        return torch.quantile(ti, torch.arange(1, c, dtype=ti.dtype, device=ti.device) / c)
+
     @staticmethod
     def _check_features(features: Tensor, ti: Tensor, d: int, where: str) -> None:
         if features.dim() != 2 or features.shape[1] != d:
@@ -159,8 +166,7 @@ class MetaMemory(nn.Module):
         c = self.num_categories
         features = features.to(self.memory.dtype)
         ti = ti.to(self.percentiles.dtype)
-        q = torch.arange(1, c, dtype=ti.dtype, device=ti.device) / c
-        self.percentiles.copy_(torch.quantile(ti, q))
+        self.percentiles.copy_(self.quantile_thresholds(ti))
         one_hot = nn.functional.one_hot(self.categories(ti), c).to(features.dtype)  # [N, C]
         counts = one_hot.sum(dim=0)  # [C]
         class_mean = one_hot.transpose(0, 1) @ features / counts.clamp_min(1.0).unsqueeze(-1)
@@ -210,9 +216,7 @@ class MetaMemory(nn.Module):
         updated = self.momentum * self.memory + (1.0 - self.momentum) * weighted_mean
         present = member.any(dim=0).unsqueeze(-1)
         self.memory.copy_(torch.where(present, updated, self.memory))
-        q = torch.arange(1, c, dtype=ti.dtype, device=ti.device) / c
-        batch_thresholds = torch.quantile(ti, q).to(self.percentiles.dtype)
-        self.percentiles.mul_(self.momentum).add_((1.0 - self.momentum) * batch_thresholds)
+        self.percentiles.mul_(self.momentum).add_((1.0 - self.momentum) * self.quantile_thresholds(ti))
 
     # ----------------------------------------------------------------------------- L_proto
     @staticmethod

@@ -223,6 +223,12 @@ class SAML(nn.Module):
         )
 
     # ------------------------------------------------------------------------------ setup
+    def tail_index(self, metrics: Tensor) -> Tensor:
+        """``[N]`` TI of raw tail metrics ``[N, 14]`` (normalised, then the perceiver; in eval
+        mode its posterior mean, as served)."""
+        norm = self.normalizer(metrics)
+        return self.perceiver(norm[:, :NUM_INTRINSIC], norm[:, NUM_INTRINSIC:]).ti
+
     @torch.no_grad()
     def setup_from_data(self, batches: Iterable[Batch], max_batches: Optional[int] = None) -> int:
         """Fit the metric normaliser and initialise the memory bank from training data.
@@ -250,8 +256,6 @@ class SAML(nn.Module):
             raise ValueError("SAML.setup_from_data: no batches given")
         all_metrics = torch.cat(metrics)
         self.normalizer.fit(all_metrics)
-        norm = self.normalizer(all_metrics)
-        ti = self.perceiver(norm[:, :NUM_INTRINSIC], norm[:, NUM_INTRINSIC:]).ti
-        self.memory.initialise(torch.cat(pooled), ti)
+        self.memory.initialise(torch.cat(pooled), self.tail_index(all_metrics))
         self.train(was_training)
         return int(all_metrics.shape[0])

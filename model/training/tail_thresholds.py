@@ -18,23 +18,13 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
 from model.data.sources import open_dataset
 from model.inference.checkpoint import load_checkpoint, save_checkpoint, state_manifest
 from model.saml.saml import SAML
-from model.saml.tail_metrics import NUM_INTRINSIC
 from model.training.card import write_card_files
 from model.training.trainer import seeded_subset, tail_metrics_of
-
-
-@torch.no_grad()
-def tail_index_of(net: SAML, metrics: np.ndarray) -> torch.Tensor:
-    """``[N]`` TI of raw tail metrics ``[N, 14]`` with the posterior-mean perceiver."""
-    net.eval()
-    norm = net.normalizer(torch.from_numpy(metrics))
-    return net.perceiver(norm[:, :NUM_INTRINSIC], norm[:, NUM_INTRINSIC:]).ti
 
 
 def category_shares(net: SAML, ti: torch.Tensor) -> list[float]:
@@ -55,10 +45,11 @@ def refit_tail_thresholds(checkpoint: str, data: str, out: str | None = None,
     metrics, _ = tail_metrics_of(net, ds, progress=True)
     if len(metrics) == 0:
         raise ValueError(f"{data}: no training windows")
-    ti = tail_index_of(net, metrics)
+    net.eval()  # the posterior-mean perceiver, as served
+    with torch.no_grad():
+        ti = net.tail_index(torch.from_numpy(metrics))
     before = {"thresholds": net.memory.percentiles.tolist(), "shares": category_shares(net, ti)}
-    c = net.memory.num_categories
-    net.memory.percentiles.copy_(torch.quantile(ti, torch.arange(1, c, dtype=ti.dtype) / c))
+    net.memory.percentiles.copy_(net.memory.quantile_thresholds(ti))
     after = {"thresholds": net.memory.percentiles.tolist(), "shares": category_shares(net, ti)}
     result = {"data": data, "windows": int(len(ti)), "before": before, "after": after}
     raw = loaded.raw
