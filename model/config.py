@@ -16,6 +16,7 @@ from typing import Any
 ABLATIONS = ("none", "no_btp", "no_iae", "no_csm", "no_maml")
 REG_LOSSES = ("laplace_nll", "mse", "mse_laplace")
 KINEMATIC_PRIORS = ("cv", "acceleration")
+MAML_TASKS = ("batch", "sample")
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,10 @@ class SAMLConfig:
     csm_rho_init: float = 4.5
     inner_lr: float = 1e-3
     inner_steps: int = 1
+    # What one MAML task is: "batch" (the paper's L_proto, a mean over the batch, so one M'
+    # shared by the whole batch and a window's forecast depends on the windows batched with it)
+    # or "sample" (each window adapts M on its own K mode tokens: M'_b, batch-independent).
+    maml_task: str = "batch"
     # Tail metrics
     neighbor_radius: float = 30.0  # R of the agent density R_ad, metres
     rss: RSSConfig = field(default_factory=RSSConfig)
@@ -183,6 +188,8 @@ class SAMLConfig:
             raise ValueError(f"reg_loss must be one of {REG_LOSSES}, got {self.reg_loss!r}")
         if self.kinematic_prior not in KINEMATIC_PRIORS:
             raise ValueError(f"kinematic_prior must be one of {KINEMATIC_PRIORS}, got {self.kinematic_prior!r}")
+        if self.maml_task not in MAML_TASKS:
+            raise ValueError(f"maml_task must be one of {MAML_TASKS}, got {self.maml_task!r}")
         if self.cls_target not in ("hard", "soft"):
             raise ValueError(f"cls_target must be 'hard' or 'soft', got {self.cls_target!r}")
         if self.cls_temperature <= 0:
@@ -207,8 +214,8 @@ class SAMLConfig:
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"unknown SAMLConfig fields: {sorted(unknown)}")
-        # configs written before the acceleration prior existed were constant velocity
-        return cls(**{"kinematic_prior": "cv", **d})
+        # configs written before these options existed: constant velocity, one MAML task per batch
+        return cls(**{"kinematic_prior": "cv", "maml_task": "batch", **d})
 
     def replace(self, **kw: Any) -> "SAMLConfig":
         return replace(self, **kw)

@@ -7,7 +7,10 @@ Per mode token ``F_m[b, k]`` (``N = B * K`` tokens):
 * vigilance: ``lam = sigmoid(gamma * (max_c s - rho))``                                 ``[B, K]``
 * adjusted allocation: ``g' = lam * g + (1 - lam) * b_tail``, ``b_tail = softmax(logits)``
 * ``L_proto(M; F_m, g') = -(1 / N) sum_n log sigmoid(sum_c g'_nc s_nc - sum_c (1 - g'_nc) s_nc)``
-* MAML inner step (``inner_steps`` times): ``M' = M - alpha * dL_proto/dM``
+* MAML inner step (``inner_steps`` times): ``M' = M - alpha * dL_proto/dM``; ``maml_task``
+  says what one task is: the batch (the paper's ``1/B`` sum, one ``M'`` for all its samples, so a
+  forecast depends on the other windows in its batch) or each sample (``M'_b`` from its own
+  ``K`` tokens, so a forecast is the same alone or batched, as a service needs)
 * augmented feature: ``F_v = F_m + sigmoid(phi_v(h)) * (g' @ M')``                    ``[B, K, D]``
 
 Inner-gradient convention: ``L_proto`` takes ``g'`` as an *input*, a soft category assignment
@@ -45,7 +48,8 @@ class MemoryOutput:
         g_adj: ``[B, K, C]`` adjusted allocation ``g'`` (rows sum to 1).
         s: ``[B, K, C]`` tau-scaled cosine similarity to ``M`` (before adaptation).
         lam: ``[B, K]`` vigilance gate (1 for ``no_csm``).
-        memory_adapted: ``[C, D]`` ``M'`` after the inner steps.
+        memory_adapted: ``M'`` after the inner steps: ``[C, D]``, or ``[B, C, D]`` (one per
+            sample) with ``maml_task = "sample"`` and the MAML step on.
         loss_proto: scalar ``L_proto(M; F_m, g')``.
         loss_proto_adapted: scalar ``L_proto(M'; F_m, g')``.
     """
@@ -67,11 +71,12 @@ def _unit_rows(x: Tensor) -> tuple[Tensor, Tensor]:
 
 
 def cosine_similarity(features: Tensor, memory: Tensor, tau: float) -> Tensor:
-    """``tau * cos(features, memory_c)``: features ``[..., D]``, memory ``[C, D]`` -> ``[..., C]``.
+    """``tau * cos(features, memory_c)``: features ``[..., D]``, memory ``[C, D]`` -> ``[..., C]``
+    (or features ``[B, K, D]``, memory ``[B, C, D]`` -> ``[B, K, C]``, one bank per sample).
     """
     unit_f, _ = _unit_rows(features)
     unit_m, _ = _unit_rows(memory)
-    return tau * torch.matmul(unit_f, unit_m.transpose(0, 1))
+    return tau * torch.matmul(unit_f, unit_m.transpose(-1, -2))
 
 
 def _mlp(in_dim: int, hidden: int, out_dim: int) -> nn.Sequential:
@@ -88,7 +93,7 @@ class MetaMemory(nn.Module):
 
     Args:
         cfg: model configuration (``d_model``, ``btp_latent``, ``num_categories``, ``csm_*``,
-            ``memory_momentum``, ``inner_lr``, ``inner_steps``, ``ablation``).
+            ``memory_momentum``, ``inner_lr``, ``inner_steps``, ``maml_task``, ``ablation``).
     """
 
     def __init__(self, cfg: SAMLConfig) -> None:
@@ -111,6 +116,7 @@ class MetaMemory(nn.Module):
         self.inner_steps = int(cfg.inner_steps)
         self.use_csm = cfg.ablation != "no_csm"
         self.use_maml = cfg.ablation != "no_maml"
+        self.per_sample = cfg.maml_task == "sample"
 
         h_dim = d + 2 * cfg.btp_latent + 1
         self.phi_m = _mlp(h_dim, d, c)  # gate logits
@@ -221,17 +227,18 @@ class MetaMemory(nn.Module):
     # ----------------------------------------------------------------------------- L_proto
     @staticmethod
     def proto_loss(memory: Tensor, f_m: Tensor, g_adj: Tensor, tau: float) -> Tensor:
-        """``L_proto`` (scalar) with ``g'`` given.
+        """``L_proto`` (scalar, the mean over every token) with ``g'`` given.
 
-        Args: memory ``[C, D]``; f_m ``[..., D]``; g_adj ``[..., C]``; tau > 0.
+        Args: memory ``[C, D]`` (one bank) or ``[B, C, D]`` (one per sample, f_m ``[B, K, D]``);
+        f_m ``[..., D]``; g_adj ``[..., C]``; tau > 0.
         """
         s = cosine_similarity(f_m, memory, tau)
         margin = ((2.0 * g_adj - 1.0) * s).sum(dim=-1)  # sum g' s - sum (1 - g') s
         return nn.functional.softplus(-margin).mean()  # -log sigmoid(margin)
 
     @staticmethod
-    def proto_loss_and_grad(memory: Tensor, f_m: Tensor, g_adj: Tensor,
-                            tau: float) -> tuple[Tensor, Tensor]:
+    def proto_loss_and_grad(memory: Tensor, f_m: Tensor, g_adj: Tensor, tau: float,
+                            per_sample: bool = False) -> tuple[Tensor, Tensor]:
         """``L_proto`` and its closed-form gradient w.r.t. ``memory`` at fixed ``g'``.
 
         With ``u_n = f_n / max(|f_n|, eps)``, ``r_c = max(|M_c|, eps)``, ``m_c = M_c / r_c``,
@@ -240,26 +247,31 @@ class MetaMemory(nn.Module):
         ``dL/dM_c = tau / r_c * (P_c - [|M_c| > eps] m_c (m_c . P_c))`` where
         ``P_c = sum_n dL/ds_nc u_n``.
 
-        Args: memory ``[C, D]``; f_m ``[..., D]``; g_adj ``[..., C]``; tau > 0.
+        ``per_sample``: each sample ``b`` is its own task, ``L_proto`` over its ``K`` tokens and
+        the gradient of that w.r.t. its own bank (``N = K``); otherwise one task, the batch.
 
-        Returns: (loss scalar, grad ``[C, D]``).
+        Args: memory ``[C, D]``, or ``[B, C, D]`` with ``per_sample``; f_m ``[B, K, D]``
+        (``[..., D]`` without ``per_sample``); g_adj ``[..., C]`` alike; tau > 0.
+
+        Returns: (loss scalar, the mean over every token either way; grad ``[C, D]``, or
+        ``[B, C, D]`` with ``per_sample``).
         """
         d = f_m.shape[-1]
-        c = memory.shape[0]
-        unit_f, _ = _unit_rows(f_m.reshape(-1, d))  # [N, D]
-        unit_m, norm_m = _unit_rows(memory)  # [C, D], [C, 1]
-        g_flat = g_adj.reshape(-1, c)  # [N, C]
-        s = tau * unit_f @ unit_m.transpose(0, 1)  # [N, C]
-        sign = 2.0 * g_flat - 1.0
-        margin = (sign * s).sum(dim=-1)  # [N]
+        c = g_adj.shape[-1]
+        groups = f_m.shape[0] if per_sample else 1
+        unit_f, _ = _unit_rows(f_m.reshape(groups, -1, d))  # [G, N, D]
+        unit_m, norm_m = _unit_rows(memory.reshape(-1, c, d))  # [G or 1, C, D], [G or 1, C, 1]
+        g_tokens = g_adj.reshape(groups, -1, c)  # [G, N, C]
+        s = tau * torch.matmul(unit_f, unit_m.transpose(-1, -2))  # [G, N, C]
+        sign = 2.0 * g_tokens - 1.0
+        margin = (sign * s).sum(dim=-1)  # [G, N]
         loss = nn.functional.softplus(-margin).mean()
-        num_tokens = unit_f.shape[0]
-        d_s = -torch.sigmoid(-margin).unsqueeze(-1) * sign / num_tokens  # [N, C]
-        p = d_s.transpose(0, 1) @ unit_f  # [C, D]
+        d_s = -torch.sigmoid(-margin).unsqueeze(-1) * sign / unit_f.shape[1]  # [G, N, C]
+        p = torch.matmul(d_s.transpose(-1, -2), unit_f)  # [G, C, D]
         radial = unit_m * (unit_m * p).sum(dim=-1, keepdim=True)
         radial = torch.where(norm_m > NORM_EPS, radial, torch.zeros_like(radial))
-        grad = tau / norm_m.clamp_min(NORM_EPS) * (p - radial)
-        return loss, grad
+        grad = tau / norm_m.clamp_min(NORM_EPS) * (p - radial)  # [G, C, D]
+        return loss, (grad if per_sample else grad.reshape(c, d))
 
     # ----------------------------------------------------------------------------- forward
     def _check_forward_inputs(self, f_m: Tensor, z_i: Tensor, z_r: Tensor, ti: Tensor) -> None:
@@ -296,13 +308,13 @@ class MetaMemory(nn.Module):
             lam = torch.ones_like(s[..., 0])
             g_adj = g
 
-        loss_proto, grad = self.proto_loss_and_grad(memory, f_m, g_adj, self.tau)
+        loss_proto, grad = self.proto_loss_and_grad(memory, f_m, g_adj, self.tau, self.per_sample)
         adapted = memory
         loss_adapted = loss_proto
         if self.use_maml and self.inner_steps > 0:
             for step in range(self.inner_steps):
                 if step > 0:
-                    _, grad = self.proto_loss_and_grad(adapted, f_m, g_adj, self.tau)
+                    _, grad = self.proto_loss_and_grad(adapted, f_m, g_adj, self.tau, self.per_sample)
                 adapted = adapted - self.inner_lr * grad
             loss_adapted = self.proto_loss(adapted, f_m, g_adj, self.tau)
 

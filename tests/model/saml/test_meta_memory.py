@@ -190,6 +190,52 @@ def test_forward_inner_step_is_gradient_descent_on_proto_loss() -> None:
     assert out.loss_proto_adapted.item() < out.loss_proto.item()  # the step descends
 
 
+@pytest.mark.parametrize("maml_task", ["batch", "sample"])
+def test_closed_form_gradient_per_task_matches_autograd(maml_task) -> None:
+    """One task per batch: one gradient; one per sample: sample b's gradient is that of its own
+    ``L_proto`` over its K tokens, whatever the other samples are."""
+    gen = torch.Generator().manual_seed(7)
+    memory = torch.randn(C, D, generator=gen, dtype=torch.float64, requires_grad=True)
+    f_m = torch.randn(4, 3, D, generator=gen, dtype=torch.float64)
+    g_adj = torch.softmax(torch.randn(4, 3, C, generator=gen, dtype=torch.float64), -1)
+    per_sample = maml_task == "sample"
+    loss, grad = MetaMemory.proto_loss_and_grad(memory, f_m, g_adj, 5.0, per_sample)
+    assert loss.item() == pytest.approx(MetaMemory.proto_loss(memory, f_m, g_adj, 5.0).item(),
+                                        rel=1e-12)
+    if per_sample:
+        references = [torch.autograd.grad(MetaMemory.proto_loss(memory, f_m[b], g_adj[b], 5.0),
+                                          memory)[0] for b in range(4)]
+        torch.testing.assert_close(grad, torch.stack(references), rtol=0, atol=1e-12)
+        banks = memory.detach() - 0.3 * grad  # [B, C, D]: per-sample banks, the next inner step
+        _, grad2 = MetaMemory.proto_loss_and_grad(banks, f_m, g_adj, 5.0, per_sample=True)
+        for b in range(4):
+            leaf = banks[b].detach().requires_grad_(True)
+            (want,) = torch.autograd.grad(MetaMemory.proto_loss(leaf, f_m[b], g_adj[b], 5.0), leaf)
+            torch.testing.assert_close(grad2[b], want, rtol=0, atol=1e-12)
+    else:
+        (reference,) = torch.autograd.grad(MetaMemory.proto_loss(memory, f_m, g_adj, 5.0), memory)
+        torch.testing.assert_close(grad, reference, rtol=0, atol=1e-12)
+
+
+def test_per_sample_task_makes_each_output_independent_of_its_batch() -> None:
+    """maml_task="batch" (the paper's batch mean): a window's F_v moves with the windows batched
+    with it; "sample": each window alone gives what it gives in the batch."""
+    f_m, z_i, z_r, ti = _inputs(b=6, seed=8)
+    for maml_task, independent in (("batch", False), ("sample", True)):
+        module = _memory(seed=8, inner_lr=0.5, inner_steps=2, maml_task=maml_task).eval()
+        _random_memory(module, 8)
+        batched = module(f_m, z_i, z_r, ti)
+        alone = [module(f_m[b:b + 1], z_i[b:b + 1], z_r[b:b + 1], ti[b:b + 1]) for b in range(6)]
+        gap = max((batched.f_v[b] - out.f_v[0]).abs().max().item() for b, out in enumerate(alone))
+        if independent:
+            assert gap < 1e-6, maml_task
+            assert batched.memory_adapted.shape == (6, C, D)
+            torch.testing.assert_close(batched.memory_adapted[2], alone[2].memory_adapted[0])
+        else:
+            assert gap > 1e-3, maml_task
+            assert batched.memory_adapted.shape == (C, D)
+
+
 # ------------------------------------------------------------------------ cognitive set
 def test_vigilance_and_adjusted_allocation() -> None:
     module = _memory(seed=2).eval()
@@ -287,9 +333,10 @@ def test_momentum_update_before_backward_keeps_the_graph_valid() -> None:
 
 
 # ------------------------------------------------------------------------------------ export
-def test_inner_step_exports_to_onnx_and_matches(tmp_path: Path) -> None:
+@pytest.mark.parametrize("maml_task", ["batch", "sample"])
+def test_inner_step_exports_to_onnx_and_matches(tmp_path: Path, maml_task: str) -> None:
     ort = pytest.importorskip("onnxruntime")
-    module = _memory(inner_lr=0.5).eval()
+    module = _memory(inner_lr=0.5, maml_task=maml_task).eval()
     _random_memory(module, 6)
 
     class Wrapper(torch.nn.Module):
@@ -314,6 +361,7 @@ def test_inner_step_exports_to_onnx_and_matches(tmp_path: Path) -> None:
     for g, w in zip(got, want):
         torch.testing.assert_close(torch.from_numpy(g), w, rtol=1e-5, atol=1e-5)
     assert (want[1] - module.memory).abs().max().item() > 1e-4  # the inner step is in the graph
+    assert want[1].shape == ((5, C, D) if maml_task == "sample" else (C, D))
 
 
 def test_momentum_update_thresholds_follow_a_moving_tail_index() -> None:

@@ -253,3 +253,27 @@ def test_state_dict_carries_the_fitted_normaliser_and_memory():
     a, c = model(b), fresh(b)
     assert torch.equal(a.loc, c.loc) and torch.equal(a.ti, c.ti)
     assert torch.equal(a.category, c.category)
+
+
+def test_per_sample_maml_task_gives_each_window_the_forecast_it_gets_alone():
+    """The service batches a frame's targets (and a micro-batch of requests) into one forward:
+    with maml_task="sample" a forecast does not depend on what it was batched with; with the
+    paper's batch task it does (one M' for the whole batch)."""
+    b = synthetic_batch(6, 4, 5, seed=3)
+    gaps = {}
+    for maml_task in ("batch", "sample"):
+        model = _model(3, inner_lr=0.5, maml_task=maml_task).eval()
+        with torch.no_grad():
+            batched = model(b).loc
+            alone = torch.cat([model(b.index([i])).loc for i in range(6)])
+        gaps[maml_task] = (batched - alone).abs().max().item()
+    assert gaps["sample"] < 1e-4
+    assert gaps["batch"] > 100 * max(gaps["sample"], 1e-6)
+
+
+def test_maml_task_is_checked_and_old_configs_read_as_the_batch_task():
+    with pytest.raises(ValueError, match="maml_task must be one of"):
+        SAMLConfig(maml_task="scene")
+    old = SAMLConfig().to_dict()
+    del old["maml_task"]
+    assert SAMLConfig.from_dict(old).maml_task == "batch"
