@@ -17,6 +17,7 @@ ABLATIONS = ("none", "no_btp", "no_iae", "no_csm", "no_maml")
 REG_LOSSES = ("laplace_nll", "mse", "mse_laplace")
 KINEMATIC_PRIORS = ("cv", "acceleration")
 MAML_TASKS = ("batch", "sample")
+CSM_RHOS = ("learned", "tracked")
 
 
 @dataclass(frozen=True)
@@ -136,6 +137,12 @@ class SAMLConfig:
     # in its active range after memory initialisation (measured max s ~ 4.4 at tau = 5); an
     # initial rho far below max s saturates lambda at 1 and silences the cognitive set.
     csm_rho_init: float = 4.5
+    # "learned": rho is the paper's learnable threshold, initialised at csm_rho_init. As the
+    # features train, max s can fall far below it (median 0.3-1.1 in trained highway models),
+    # lambda then saturates at 0 (g' = b_tail for every window) and its gradient to rho vanishes.
+    # "tracked": rho = a running median of max s over training batches (momentum
+    # memory_momentum) plus a learnable offset initialised at 0, so the gate stays in range.
+    csm_rho: str = "learned"
     inner_lr: float = 1e-3
     inner_steps: int = 1
     # What one MAML task is: "batch" (the paper's L_proto, a mean over the batch, so one M'
@@ -188,6 +195,8 @@ class SAMLConfig:
             raise ValueError(f"reg_loss must be one of {REG_LOSSES}, got {self.reg_loss!r}")
         if self.kinematic_prior not in KINEMATIC_PRIORS:
             raise ValueError(f"kinematic_prior must be one of {KINEMATIC_PRIORS}, got {self.kinematic_prior!r}")
+        if self.csm_rho not in CSM_RHOS:
+            raise ValueError(f"csm_rho must be one of {CSM_RHOS}, got {self.csm_rho!r}")
         if self.maml_task not in MAML_TASKS:
             raise ValueError(f"maml_task must be one of {MAML_TASKS}, got {self.maml_task!r}")
         if self.cls_target not in ("hard", "soft"):
@@ -215,7 +224,7 @@ class SAMLConfig:
         if unknown:
             raise ValueError(f"unknown SAMLConfig fields: {sorted(unknown)}")
         # configs written before these options existed: constant velocity, one MAML task per batch
-        return cls(**{"kinematic_prior": "cv", "maml_task": "batch", **d})
+        return cls(**{"kinematic_prior": "cv", "maml_task": "batch", "csm_rho": "learned", **d})
 
     def replace(self, **kw: Any) -> "SAMLConfig":
         return replace(self, **kw)

@@ -4,7 +4,9 @@ Per mode token ``F_m[b, k]`` (``N = B * K`` tokens):
 
 * gate: ``h = [F_m, z_i, z_r, TI]``, ``g = softmax(phi_M(h))``                        ``[B, K, C]``
 * similarity: ``s = tau * cos(F_m, M_c)`` (norms clamped at ``eps``)                  ``[B, K, C]``
-* vigilance: ``lam = sigmoid(gamma * (max_c s - rho))``                                 ``[B, K]``
+* vigilance: ``lam = sigmoid(gamma * (max_c s - rho))``                                 ``[B, K]``;
+  ``rho`` learnable (the paper's), or with ``csm_rho = "tracked"`` the running median of
+  ``max_c s`` plus a learnable offset (:meth:`MetaMemory.vigilance_threshold`)
 * adjusted allocation: ``g' = lam * g + (1 - lam) * b_tail``, ``b_tail = softmax(logits)``
 * ``L_proto(M; F_m, g') = -(1 / N) sum_n log sigmoid(sum_c g'_nc s_nc - sum_c (1 - g'_nc) s_nc)``
 * MAML inner step (``inner_steps`` times): ``M' = M - alpha * dL_proto/dM``; ``maml_task``
@@ -87,13 +89,15 @@ class MetaMemory(nn.Module):
     """Prototype memory with the cognitive-set gate and a closed-form MAML inner step.
 
     Buffers: ``memory [C, D]`` (bank ``M``), ``percentiles [C-1]`` (TI thresholds between
-    categories), ``initialised`` (bool scalar; False until :meth:`initialise`). Before
+    categories), ``initialised`` (bool scalar; False until :meth:`initialise`), and with
+    ``csm_rho = "tracked"`` ``rho_center`` (scalar, the running median of ``max_c s``). Before
     initialisation ``M`` holds distinct unit basis vectors and the thresholds are
     ``1/C .. (C-1)/C``: placeholders that keep every output finite.
 
     Args:
         cfg: model configuration (``d_model``, ``btp_latent``, ``num_categories``, ``csm_*``,
-            ``memory_momentum``, ``inner_lr``, ``inner_steps``, ``maml_task``, ``ablation``).
+            ``memory_momentum``, ``inner_lr``, ``inner_steps``, ``maml_task``, ``csm_rho``,
+            ``ablation``).
     """
 
     def __init__(self, cfg: SAMLConfig) -> None:
@@ -121,7 +125,13 @@ class MetaMemory(nn.Module):
         h_dim = d + 2 * cfg.btp_latent + 1
         self.phi_m = _mlp(h_dim, d, c)  # gate logits
         self.phi_v = _mlp(h_dim, d, d)  # feature gate of F_v
-        self.rho = nn.Parameter(torch.tensor(float(cfg.csm_rho_init)))
+        self.tracked_rho = cfg.csm_rho == "tracked"
+        if self.tracked_rho:
+            # rho = rho_center (running median of max_c s) + the learnable offset self.rho
+            self.register_buffer("rho_center", torch.tensor(float(cfg.csm_rho_init)))
+            self.rho = nn.Parameter(torch.tensor(0.0))
+        else:
+            self.rho = nn.Parameter(torch.tensor(float(cfg.csm_rho_init)))
         # Increasing logits: the tail bias gives the rarer categories more mass.
         self.b_tail_logits = nn.Parameter(torch.linspace(0.0, 1.0, c))
 
@@ -224,6 +234,25 @@ class MetaMemory(nn.Module):
         self.memory.copy_(torch.where(present, updated, self.memory))
         self.percentiles.mul_(self.momentum).add_((1.0 - self.momentum) * self.quantile_thresholds(ti))
 
+    def vigilance_threshold(self) -> Tensor:
+        """``rho`` of ``lam = sigmoid(gamma (max_c s - rho))``: the learnable threshold, or with
+        ``csm_rho = "tracked"`` the running median of ``max_c s`` plus the learnable offset."""
+        if self.tracked_rho:
+            return self.rho_center.clone() + self.rho  # cloned: track_vigilance edits it in place
+        return self.rho
+
+    @torch.no_grad()
+    def track_vigilance(self, s: Tensor) -> None:
+        """``csm_rho = "tracked"``: ``rho_center <- eta rho_center + (1 - eta) median(max_c s)``
+        over the batch's tokens (``s [B, K, C]``), in place; nothing otherwise. Training only."""
+        if not self.tracked_rho:
+            return
+        if not self.training:
+            raise RuntimeError("MetaMemory.track_vigilance is a training-time update; "
+                               "the module is in eval mode")
+        median = s.detach().amax(dim=-1).flatten().median().to(self.rho_center.dtype)
+        self.rho_center.mul_(self.momentum).add_((1.0 - self.momentum) * median)
+
     # ----------------------------------------------------------------------------- L_proto
     @staticmethod
     def proto_loss(memory: Tensor, f_m: Tensor, g_adj: Tensor, tau: float) -> Tensor:
@@ -301,7 +330,7 @@ class MetaMemory(nn.Module):
         g = torch.softmax(self.phi_m(h), dim=-1)  # [B, K, C]
         s = cosine_similarity(f_m, memory, self.tau)  # [B, K, C]
         if self.use_csm:
-            lam = torch.sigmoid(self.gamma * (s.amax(dim=-1) - self.rho))  # [B, K]
+            lam = torch.sigmoid(self.gamma * (s.amax(dim=-1) - self.vigilance_threshold()))  # [B, K]
             b_tail = torch.softmax(self.b_tail_logits, dim=0).to(f_m.dtype)
             g_adj = lam.unsqueeze(-1) * g + (1.0 - lam.unsqueeze(-1)) * b_tail
         else:

@@ -215,6 +215,7 @@ class SAML(nn.Module):
         pooled = f_m.mean(dim=1)
         if self.training:
             self.memory.momentum_update(pooled.detach(), btp.ti.detach())
+            self.memory.track_vigilance(mem.s)
         return SAMLOutput(
             loc=loc, scale=scale, logits=logits, prob=prob, ti=btp.ti, ti_std=ti_std,
             metrics=metrics, metrics_normalized=metrics_norm, category=category, kl=btp.kl,

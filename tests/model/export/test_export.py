@@ -196,12 +196,12 @@ def test_manifest_carries_constants_and_refuses_tampering(trained, tmp_path):
         load_predictor(root / "m.onnx", backend="torch")
 
 
-@pytest.mark.parametrize("ablation, maml_task", [(a, "batch") for a in ABLATIONS if a != "none"]
-                         + [("none", "sample")])
-def test_every_ablation_exports_and_matches(tmp_path, ablation, maml_task):
+@pytest.mark.parametrize("ablation, options", [(a, {}) for a in ABLATIONS if a != "none"]
+                         + [("none", {"maml_task": "sample"}), ("none", {"csm_rho": "tracked"})])
+def test_every_ablation_exports_and_matches(tmp_path, ablation, options):
     shards = write_synthetic_shards(tmp_path / "sim", n=48)
     train(TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "run"), epochs=1, batch_size=16, max_steps=1,
-                      progress=False, ablation=ablation, model_overrides={**SMALL_MODEL, "maml_task": maml_task}))
+                      progress=False, ablation=ablation, model_overrides={**SMALL_MODEL, **options}))
     ckpt = tmp_path / "run" / "best.pt"
     export_onnx(ckpt, tmp_path / "m.onnx", roles=("full",))
     ref = Predictor.from_checkpoint(ckpt, lane_cache=False)

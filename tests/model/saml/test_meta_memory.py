@@ -260,6 +260,37 @@ def test_vigilance_and_adjusted_allocation() -> None:
     torch.testing.assert_close(out.f_v, expected_fv)
 
 
+def test_tracked_vigilance_threshold_follows_the_median_similarity() -> None:
+    """csm_rho="tracked": whatever max s the features give, rho follows its batch median, so the
+    gate lambda is 1/2 at the median token; the paper's learned rho stays where it started and
+    lambda saturates at 0 for the tokens whose max s sits below it."""
+    tracked = _memory(seed=9, csm_rho="tracked", memory_momentum=0.5).train()
+    learned = _memory(seed=9).train()
+    for module in (tracked, learned):
+        _random_memory(module, 9)
+    f_m, z_i, z_r, ti = _inputs(b=16, k=3, seed=9)
+    for _ in range(30):
+        out = tracked(f_m, z_i, z_r, ti)
+        tracked.track_vigilance(out.s)
+        learned.track_vigilance(learned(f_m, z_i, z_r, ti).s)  # no-op for the learned rho
+    median = out.s.amax(-1).flatten().median()
+    assert tracked.rho_center.item() == pytest.approx(median.item(), abs=1e-5)
+    assert tracked.vigilance_threshold().item() == pytest.approx(median.item(), abs=1e-5)
+    assert "rho_center" not in dict(learned.named_buffers())
+    assert learned.vigilance_threshold().item() == pytest.approx(4.5)
+    assert median.item() < 4.0  # random features: max s well below the learned rho's start
+    tracked.eval()
+    learned.eval()
+    lam_tracked, lam_learned = tracked(f_m, z_i, z_r, ti).lam, learned(f_m, z_i, z_r, ti).lam
+    assert 0.3 < lam_tracked.median().item() < 0.7
+    assert 0.25 < (lam_tracked > 0.5).float().mean().item() < 0.75
+    assert lam_learned.median().item() < 1e-3
+    (grad,) = torch.autograd.grad(tracked.train()(f_m, z_i, z_r, ti).f_v.sum(), tracked.rho)
+    assert grad.abs().item() > 0  # the offset learns
+    with pytest.raises(RuntimeError, match="training-time"):
+        tracked.eval().track_vigilance(out.s)
+
+
 def test_no_csm_uses_g_directly() -> None:
     module = _memory(ablation="no_csm").eval()
     out = module(*_inputs())

@@ -271,9 +271,24 @@ def test_per_sample_maml_task_gives_each_window_the_forecast_it_gets_alone():
     assert gaps["batch"] > 100 * max(gaps["sample"], 1e-6)
 
 
-def test_maml_task_is_checked_and_old_configs_read_as_the_batch_task():
+def test_new_options_are_checked_and_old_configs_read_as_the_paper_s():
     with pytest.raises(ValueError, match="maml_task must be one of"):
         SAMLConfig(maml_task="scene")
+    with pytest.raises(ValueError, match="csm_rho must be one of"):
+        SAMLConfig(csm_rho="fixed")
     old = SAMLConfig().to_dict()
-    del old["maml_task"]
+    del old["maml_task"], old["csm_rho"]
     assert SAMLConfig.from_dict(old).maml_task == "batch"
+    assert SAMLConfig.from_dict(old).csm_rho == "learned"
+
+
+def test_training_forward_tracks_the_vigilance_threshold():
+    b = synthetic_batch(6, 4, 5, seed=4)
+    model = _model(4, csm_rho="tracked").train()
+    start = model.memory.rho_center.item()
+    out = model(b)
+    median = out.memory.s.amax(-1).flatten().median().item()
+    assert model.memory.rho_center.item() == pytest.approx(0.9 * start + 0.1 * median, rel=1e-5)
+    model.eval()
+    model(b)
+    assert model.memory.rho_center.item() == pytest.approx(0.9 * start + 0.1 * median, rel=1e-5)
