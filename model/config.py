@@ -138,7 +138,7 @@ class SAMLConfig:
     # initial rho far below max s saturates lambda at 1 and silences the cognitive set.
     csm_rho_init: float = 4.5
     # "learned": rho is the paper's learnable threshold, initialised at csm_rho_init. As the
-    # features train, max s can fall far below it (median 0.3-1.1 in trained highway models),
+    # features train, max s can fall far below it (python -m model.training.memory_probe), and
     # lambda then saturates at 0 (g' = b_tail for every window) and its gradient to rho vanishes.
     # "tracked": rho = a running median of max s over training batches (momentum
     # memory_momentum) plus a learnable offset initialised at 0, so the gate stays in range.

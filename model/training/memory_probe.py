@@ -5,7 +5,8 @@ share of the augmented feature, on a data set's windows.
   ``g' = b_tail`` for every window: the allocation no longer depends on the input.
 * ``max_s`` quantiles beside ``rho``: why the gate is where it is.
 * ``augmentation_share``: ``|F_v - F_m| / |F_m|`` per mode token, what the memory adds.
-* ``inner_step_share``: ``|M' - M| / |M|`` per prototype, what the MAML step moves.
+* ``inner_step_share_max``: the largest ``|M' - M| / |M|`` of a prototype, what the MAML step
+  moves.
 
     python -m model.training.memory_probe --checkpoint models/highway/model.pt \
         --data sim:data/sim-highway [--split test] [--windows 256] [--json OUT]
