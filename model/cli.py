@@ -162,7 +162,7 @@ def cmd_train(args: argparse.Namespace) -> int:
                      init_from=args.init_from, freeze=tuple(args.freeze.split(",")) if args.freeze else (),
                      resume=args.resume, progress=not args.quiet, model_overrides=overrides,
                      eval_every_samples=args.eval_every_samples,
-                     refit_mode_head_epochs=args.refit_mode_head)
+                     refit_mode_head_epochs=args.refit_mode_head, mirror_prob=args.mirror)
     summary = train(tc)
     print(f"trained {summary['steps']} steps in {summary['train_seconds']} s -> {args.out}/best.pt")
     return 0
@@ -240,6 +240,9 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--refit-mode-head", type=int, default=0, metavar="EPOCHS",
                     help="after training, refit best.pt's mode head on frozen features for EPOCHS "
                          "passes; kept if the validation minADE_1 improves (default 0: off)")
+    tr.add_argument("--mirror", type=float, default=0.0, metavar="P",
+                    help="reflect each training window across its target's heading line with "
+                         "probability P (augmentation for small real data sets; default 0: off)")
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(func=cmd_train)
 

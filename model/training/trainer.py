@@ -41,6 +41,7 @@ from model.saml import SAML
 from model.saml.losses import saml_loss
 from model.inference.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint, state_manifest
 from model.lane_sharing import share_lane_segments
+from model.training.mirror import mirror_rows, mirrored
 from model.scene import Batch
 from model.transforms import SampleBlock, collate
 
@@ -87,19 +88,28 @@ class TrainConfig:
     # after the schedule: refit the mode head of best.pt on frozen features (0: off); see
     # model.training.mode_head_refit
     refit_mode_head_epochs: int = 0
+    # each training row reflected across its target's heading line with this probability
+    # (model.training.mirror; 0: off); validation is never mirrored
+    mirror_prob: float = 0.0
 
 
 @dataclass(frozen=True)
 class BatchCollator:
     """``collate`` plus the training-speed levers that change the work, not the numbers:
     ``trim`` cuts the padding to the batch's largest scene (``Batch.trimmed``), ``share_lanes``
-    has the lane segments that several rows see encoded once (``share_lane_segments``)."""
+    has the lane segments that several rows see encoded once (``share_lane_segments``).
+    ``mirror_prob`` > 0 reflects each row with that probability (``model.training.mirror``; the
+    draw is keyed by the row and ``mirror_salt``), before the trim and the sharing."""
 
     trim: bool = True
     share_lanes: bool = True
+    mirror_prob: float = 0.0
+    mirror_salt: str = ""
 
     def __call__(self, samples: list) -> Batch:
         batch = collate(samples)
+        if self.mirror_prob > 0:
+            batch = mirrored(batch, mirror_rows(batch, self.mirror_prob, self.mirror_salt))
         if self.trim:
             batch = batch.trimmed()
         return share_lane_segments(batch) if self.share_lanes else batch
@@ -349,7 +359,8 @@ class TrainingRun:
         """The training batches of ``epoch`` (shard-aware shuffle, incomplete last batch dropped)."""
         self.sampler.set_epoch(epoch)
         return DataLoader(self.train_ds, batch_size=self.batch_size, sampler=self.sampler,
-                          collate_fn=BatchCollator(self.tc.trim_padding, self.tc.share_lanes),
+                          collate_fn=BatchCollator(self.tc.trim_padding, self.tc.share_lanes,
+                                                   self.tc.mirror_prob, f"{self.tc.seed}:{epoch}"),
                           drop_last=True, num_workers=self.tc.num_workers)
 
     def step(self, batch) -> tuple[Any, dict[str, float]]:
@@ -405,6 +416,8 @@ def trainable_parameters(net: torch.nn.Module, freeze: Iterable[str]) -> list[to
 def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     """Data sets, model, optimiser and schedule of a run; with ``fit_data_parts`` a fresh model
     (not fine-tuned) gets its normaliser, TI percentiles and memory from the training split."""
+    if not 0.0 <= tc.mirror_prob <= 1.0:
+        raise ValueError(f"--mirror {tc.mirror_prob}: a probability in [0, 1]")
     rank, world = _dist_info()
     seed_everything(tc.seed)
     profile = get_profile(tc.profile)
