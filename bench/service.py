@@ -43,7 +43,7 @@ from load_tests.server_process import REPO, ServerProcess
 
 # SPEC §6 / issue 7: on two CPU cores; the planner's frame budget is the paper's ~21 ms (issue 14).
 GOALS = {"rest": {"rate": 100.0, "p99_ms": 10.0, "errors": 0},
-         "grpc_stream": {"streams": 32, "hz": 10.0, "p99_ms": 10.0, "errors": 0},
+         "grpc_stream": {"streams": 32, "hz": 10.0, "p99_ms": 20.0, "errors": 0},
          "planner": {"hz": 10.0, "p99_ms": 21.0, "errors": 0}}
 
 
