@@ -62,7 +62,8 @@ serve: setup
 # The shipped checkpoints, reproducible with one command each (each well under 2 h on 2 CPU
 # cores; the step budget fixes the schedule, --max-minutes is only a safety stop). Continue an
 # interrupted run with `make checkpoint-highway RESUME=--resume`. The cards score the real data
-# in ../shared/data too when it is there.
+# in ../shared/data too when it is there. The highway one keeps the cognitive-set gate in range
+# (csm_rho tracked; README, Training and evaluation).
 RESUME ?=
 NGSIM_DIR ?= ../shared/data/ngsim-us101-commonroad
 LANKERSHIM_DIR ?= ../shared/data/ngsim-lankershim-commonroad
@@ -71,7 +72,7 @@ checkpoint-highway: setup
 	$(BIN)/saml simulate --profile highway --scenes 60000 --seed 0 --out data/sim-highway-60k --quiet
 	$(BIN)/saml train --data sim:data/sim-highway-60k --profile highway --epochs 1000 \
 	  --max-steps 3000 --max-minutes 110 --eval-every-samples 128000 --refit-mode-head 30 --seed 0 \
-	  --out runs/highway --quiet $(RESUME)
+	  --model-config '{"csm_rho": "tracked"}' --out runs/highway --quiet $(RESUME)
 	mkdir -p models/highway && cp runs/highway/best.pt models/highway/model.pt
 	$(BIN)/python -m model.training.card --checkpoint models/highway/model.pt --data sim:data/sim-highway-60k \
 	  --summary runs/highway/train_summary.json --datacard data/sim-highway-60k/datacard.json \
@@ -118,10 +119,14 @@ checkpoint-urban-lankershim: setup
 
 # The highway checkpoint fine-tuned on every group of the real NGSIM US-101 data (for planners on
 # real US highways). Its card also reports the same recipe trained on groups 1-14 only, scored
-# on the unseen groups 15-20.
+# on the unseen groups 15-20. The shipped models/highway-ngsim was fine-tuned from the highway
+# checkpoint before the tracked csm_rho (git show 012862a:models/highway/model.pt > FILE, then
+# NGSIM_START=FILE): from today's models/highway the held-out result is worse
+# (docs/results/ngsim_us101.md, last section).
+NGSIM_START ?= models/highway/model.pt
 NGSIM_ALL  = commonroad:$(NGSIM_DIR)?train=1-20&val=13,14&test=15-20
 NGSIM_1_14 = commonroad:$(NGSIM_DIR)?train=1-14&val=13,14&test=15-20
-NGSIM_TUNE = --profile highway --init-from models/highway/model.pt --epochs 60 --batch-size 32 \
+NGSIM_TUNE = --profile highway --init-from $(NGSIM_START) --epochs 60 --batch-size 32 \
 	--refit-mode-head 30 --seed 0 --quiet
 checkpoint-highway-ngsim: setup
 	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_1_14)' $(NGSIM_TUNE) --out runs/highway-ngsim-1-14 $(RESUME)
