@@ -120,7 +120,7 @@ checkpoint-urban-lankershim: setup
 # The highway checkpoint fine-tuned on every group of the real NGSIM US-101 data (for planners on
 # real US highways). Its card also reports the same recipe trained on groups 1-14 only, scored
 # on the unseen groups 15-20. The shipped models/highway-ngsim was fine-tuned from the highway
-# checkpoint before the tracked csm_rho (git show 012862a:models/highway/model.pt > FILE, then
+# checkpoint before the tracked csm_rho (git show 8af1a7f:models/highway/model.pt > FILE, then
 # NGSIM_START=FILE): from today's models/highway the held-out result is worse
 # (docs/results/ngsim_us101.md, last section).
 NGSIM_START ?= models/highway/model.pt

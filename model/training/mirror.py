@@ -27,8 +27,8 @@ HIST_LATERAL_FEATURES = (1, 3, 5)  # y, v_y, sin h in ``model.scene.FEATURES``
 
 def mirrored(batch: Batch, rows: torch.Tensor) -> Batch:
     """``batch`` with the rows where ``rows [B]`` (bool) is True reflected across their target's
-    heading line. Must run before ``trimmed`` / ``share_lane_segments`` (their shared lane shapes
-    come from ``lanes``)."""
+    heading line. Must run before ``share_lane_segments``, whose shared lane shapes come from
+    ``lanes``."""
     if batch.lane_shape_points is not None:
         raise ValueError("mirrored: mirror before share_lane_segments (the batch has shared lane shapes)")
     sign = torch.where(rows, -1.0, 1.0)  # [B]
