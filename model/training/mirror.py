@@ -20,9 +20,9 @@ from dataclasses import replace
 
 import torch
 
-from model.scene import Batch
+from model.scene import FEATURES, Batch
 
-HIST_LATERAL_FEATURES = (1, 3, 5)  # y, v_y, sin h in ``model.scene.FEATURES``
+HIST_LATERAL_FEATURES = tuple(FEATURES.index(name) for name in ("y", "vy", "sin_h"))
 
 
 def mirrored(batch: Batch, rows: torch.Tensor) -> Batch:

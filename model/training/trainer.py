@@ -98,8 +98,9 @@ class BatchCollator:
     """``collate`` plus the training-speed levers that change the work, not the numbers:
     ``trim`` cuts the padding to the batch's largest scene (``Batch.trimmed``), ``share_lanes``
     has the lane segments that several rows see encoded once (``share_lane_segments``).
-    ``mirror_prob`` > 0 reflects each row with that probability (``model.training.mirror``; the
-    draw is keyed by the row and ``mirror_salt``), before the trim and the sharing."""
+    One option does change the numbers: ``mirror_prob`` > 0 reflects each row with that
+    probability (the augmentation of ``model.training.mirror``; the draw is keyed by the row and
+    ``mirror_salt``), before the trim and the sharing."""
 
     trim: bool = True
     share_lanes: bool = True
