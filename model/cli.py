@@ -162,7 +162,8 @@ def cmd_train(args: argparse.Namespace) -> int:
                      init_from=args.init_from, freeze=tuple(args.freeze.split(",")) if args.freeze else (),
                      resume=args.resume, progress=not args.quiet, model_overrides=overrides,
                      eval_every_samples=args.eval_every_samples,
-                     refit_mode_head_epochs=args.refit_mode_head, mirror_prob=args.mirror)
+                     refit_mode_head_epochs=args.refit_mode_head, mirror_prob=args.mirror,
+                     ema_decay=args.ema)
     summary = train(tc)
     print(f"trained {summary['steps']} steps in {summary['train_seconds']} s -> {args.out}/best.pt")
     return 0
@@ -243,6 +244,9 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--mirror", type=float, default=0.0, metavar="P",
                     help="reflect each training window across its target's heading line with "
                          "probability P (augmentation for small real data sets; default 0: off)")
+    tr.add_argument("--ema", type=float, default=0.0, metavar="DECAY",
+                    help="validate and write best.pt with an exponential moving average of the "
+                         "weights, DECAY per step, e.g. 0.999 (default 0: off)")
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(func=cmd_train)
 

@@ -6,7 +6,9 @@ memory initialisation). Then Adam (outer lr ``cfg.lr`` = 5e-4; the MAML inner lr
 ``cfg.inner_lr`` = 1e-3 lives inside the model), linear warm-up then cosine decay, gradient
 clipping at ``cfg.grad_clip``, fixed seeds. Every loss term is logged per step to
 ``metrics.csv`` (and TensorBoard when installed); ``last.pt`` is written every epoch and
-``best.pt`` whenever the validation minADE improves; ``--resume`` continues from ``last.pt``.
+``best.pt`` whenever the validation minADE improves (with ``ema_decay``, validation and
+``best.pt`` use the moving average of the weights, ``model.training.ema``); ``--resume``
+continues from ``last.pt``.
 With ``refit_mode_head_epochs`` the run ends by refitting ``best.pt``'s mode head on frozen
 features (``model.training.mode_head_refit``).
 
@@ -23,6 +25,7 @@ import math
 import os
 import random
 import time
+from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterable
@@ -41,6 +44,7 @@ from model.saml import SAML
 from model.saml.losses import saml_loss
 from model.inference.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint, state_manifest
 from model.lane_sharing import share_lane_segments
+from model.training.ema import WeightEMA
 from model.training.mirror import mirror_rows, mirrored
 from model.scene import Batch
 from model.transforms import SampleBlock, collate
@@ -91,6 +95,9 @@ class TrainConfig:
     # each training row reflected across its target's heading line with this probability
     # (model.training.mirror; 0: off); validation is never mirrored
     mirror_prob: float = 0.0
+    # validation, best.pt and the learning curve use an exponential moving average of the
+    # weights with this decay per step (model.training.ema; 0: off, the live weights)
+    ema_decay: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -282,11 +289,13 @@ class _Curve:
         self.rows = ([{k: float(v) for k, v in r.items()} for r in csv.DictReader(open(self.path))]
                      if self.header_written else [])
 
-    def maybe_log(self, net: SAML, samples: int, step: int, seconds: float) -> None:
+    def maybe_log(self, net: SAML, samples: int, step: int, seconds: float,
+                  ema: WeightEMA | None = None) -> None:
         if not self.active or samples < self.next:
             return
         self.next = (samples // self.every + 1) * self.every
-        self.log(net, samples, step, seconds)
+        with ema.applied(net) if ema else nullcontext():
+            self.log(net, samples, step, seconds)
 
     def log(self, net: SAML, samples: int, step: int, seconds: float) -> dict[str, float]:
         row = {"samples": samples, "step": step, "seconds": round(seconds, 1),
@@ -419,6 +428,8 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     (not fine-tuned) gets its normaliser, TI percentiles and memory from the training split."""
     if not 0.0 <= tc.mirror_prob <= 1.0:
         raise ValueError(f"--mirror {tc.mirror_prob}: a probability in [0, 1]")
+    if not 0.0 <= tc.ema_decay < 1.0:
+        raise ValueError(f"--ema {tc.ema_decay}: a decay in [0, 1) (0: off)")
     rank, world = _dist_info()
     seed_everything(tc.seed)
     profile = get_profile(tc.profile)
@@ -497,6 +508,7 @@ def train(tc: TrainConfig) -> dict[str, Any]:
     net, cfg, opt, sched, rank, world = run.net, run.cfg, run.opt, run.sched, run.rank, run.world
     profile = get_profile(tc.profile)
     train_ds, val_ds = run.train_ds, run.val_ds
+    ema = WeightEMA(net, tc.ema_decay) if tc.ema_decay else None
 
     start_epoch, step, best, history = 0, 0, math.inf, []
     if resuming:
@@ -504,6 +516,10 @@ def train(tc: TrainConfig) -> dict[str, Any]:
         net.load_state_dict(raw["state_dict"])
         opt.load_state_dict(raw["optimizer"])
         sched.load_state_dict(raw["scheduler"])
+        if ema:
+            if "ema" not in raw:
+                raise ValueError(f"{last_path} was written without --ema: resume without it")
+            ema.load_state_dict(raw["ema"])
         start_epoch, step, best = raw["epoch"] + 1, raw["step"], raw["best"]
         history = raw["metrics"].get("history", [])
         torch.set_rng_state(raw["rng"])
@@ -524,12 +540,14 @@ def train(tc: TrainConfig) -> dict[str, Any]:
         for batch in bar:
             terms, _ = run.step(batch)
             step += 1
+            if ema:
+                ema.update(net)
             vals = {k: float(getattr(terms, k).detach()) for k in LOSS_TERMS}
             running = {k: 0.9 * running.get(k, v) + 0.1 * v for k, v in vals.items()}
             if logger:
                 logger.log(step, epoch, sched.get_last_lr()[0], vals, time.time() - t0)
             bar.set_postfix({k: f"{running[k]:.3f}" for k in ("total", "reg", "cls", "ti", "meta")})
-            curve.maybe_log(net, step * run.batch_size * world, step, time.time() - t0)
+            curve.maybe_log(net, step * run.batch_size * world, step, time.time() - t0, ema)
             if (tc.max_steps and step >= tc.max_steps) or \
                (tc.max_minutes and time.time() - t0 > 60 * tc.max_minutes):
                 stop = True
@@ -538,7 +556,8 @@ def train(tc: TrainConfig) -> dict[str, Any]:
             for b in net.buffers():
                 dist.broadcast(b, 0)
         if rank == 0:
-            val = validate(net, val_ds, profile.dt) if val_ds is not None else {}
+            with ema.applied(net) if ema else nullcontext():
+                val = validate(net, val_ds, profile.dt) if val_ds is not None else {}
             score = val.get("minADE_5", running.get("total", math.inf))
             history.append({"epoch": epoch + 1, "step": step, "seconds": round(time.time() - t0, 1),
                             **{k: round(v, 4) for k, v in running.items()},
@@ -547,11 +566,14 @@ def train(tc: TrainConfig) -> dict[str, Any]:
                 print(json.dumps(history[-1]))
             extra = {"optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "epoch": epoch,
                      "step": step, "best": min(best, score), "rng": torch.get_rng_state()}
+            if ema:
+                extra["ema"] = ema.state_dict()
             metrics = {"history": history, "val": val}
             save_checkpoint(last_path, net, cfg, data=data_info, metrics=metrics, extra=extra)
             if score < best:
                 best = score
-                save_checkpoint(run_dir / "best.pt", net, cfg, data=data_info, metrics=metrics)
+                with ema.applied(net) if ema else nullcontext():
+                    save_checkpoint(run_dir / "best.pt", net, cfg, data=data_info, metrics=metrics)
         if stop:
             break
     refit = _refit_best(run, run_dir, data_info) if rank == 0 and tc.refit_mode_head_epochs else None
