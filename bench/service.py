@@ -71,6 +71,7 @@ class BenchConfig:
     stream_max_backlog: int | None = None
     batch_wait_ms: float | None = None
     stream_batch_max_frames: int | None = None
+    max_neighbours: int | None = None
     planner_hz: float = 10.0
     server_cpus: tuple[int, ...] | None = None
     client_cpus: tuple[int, ...] | None = None
@@ -122,7 +123,8 @@ class BenchConfig:
         for flag, value in (("--workers", self.workers), ("--intra-op-threads", threads),
                             ("--max-pending", self.max_pending), ("--stream-max-backlog", self.stream_max_backlog),
                             ("--batch-wait-ms", self.batch_wait_ms),
-                            ("--stream-batch-max-frames", self.stream_batch_max_frames)):
+                            ("--stream-batch-max-frames", self.stream_batch_max_frames),
+                            ("--max-neighbours", self.max_neighbours)):
             if value is not None:
                 args += [flag, str(value)]
         return [*args, "--log-level", "info", *self.extra_serve_args]
@@ -306,7 +308,8 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
         phase=args.phase, tools=(args.only,) if args.only else TOOLS, workers=args.workers,
         intra_op_threads=args.intra_op_threads, max_pending=args.max_pending,
         stream_max_backlog=args.stream_max_backlog, batch_wait_ms=args.batch_wait_ms,
-        stream_batch_max_frames=args.stream_batch_max_frames, planner_hz=args.planner_hz,
+        stream_batch_max_frames=args.stream_batch_max_frames, max_neighbours=args.max_neighbours,
+        planner_hz=args.planner_hz,
         server_cpus=args.server_cpus, client_cpus=args.client_cpus, profile_dir=args.profile_server,
         raw_dir=args.raw_dir)
 

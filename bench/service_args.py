@@ -64,6 +64,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stream-batch-max-frames", type=int,
                    help="server: frames of different streams waiting at once share one inference job "
                         "(saml serve --stream-batch-max-frames)")
+    p.add_argument("--max-neighbours", type=int, metavar="N",
+                   help="server: neighbours each target's forecast sees (saml serve --max-neighbours)")
     p.add_argument("--profile-server", type=Path, metavar="DIR", help="py-spy the server into DIR per phase")
     p.add_argument("--raw-dir", type=Path, help="write every call of each tool as CSV here")
     p.add_argument("--json", type=Path, help="write the results here")

@@ -28,7 +28,7 @@ class FrameReplay:
     """``streams`` streams of encoded frames through one data plane."""
 
     def __init__(self, model: str, data: str, streams: int = 32, hz: float = 10.0, timed_frames: int = 50,
-                 size: str = "typical", every_target: bool = False) -> None:
+                 size: str = "typical", every_target: bool = False, max_neighbours: int | None = None) -> None:
         pb, _ = _proto()  # generated first where the checkout has no stubs yet
         from service.dataplane import DataPlane
         from service.grpc_server import lenient_parser
@@ -36,7 +36,8 @@ class FrameReplay:
         from service.settings import ServiceSettings
         from service.streaming import StreamState
 
-        settings = ServiceSettings(model=model, intra_op_threads=1, http_port=0, grpc_port=0)
+        settings = ServiceSettings(model=model, intra_op_threads=1, http_port=0, grpc_port=0,
+                                   max_neighbours=max_neighbours)
         self.dataplane = DataPlane(settings, ServiceMetrics())
         self.dataplane.load()
         self.dataplane.warmup()
@@ -108,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--batch", type=int, default=1,
                     help="frames of that many streams per process_frames call, one forward (default 1: "
                          "one frame a call)")
+    ap.add_argument("--max-neighbours", type=int, metavar="N",
+                    help="neighbours each target sees (saml serve --max-neighbours; default the profile's)")
     ap.add_argument("--profile", metavar="SORT", help="cProfile one more block, sorted by SORT")
     ap.add_argument("--json", help="write the figures here")
     args = ap.parse_args(argv)
@@ -115,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--streams, --block, --blocks and --batch must be positive")
     replay = FrameReplay(args.model, args.data, args.streams, args.hz,
                          timed_frames=args.block * (args.blocks + (1 if args.profile else 0)), size=args.size,
-                         every_target=args.every_target)
+                         every_target=args.every_target, max_neighbours=args.max_neighbours)
     try:
         figures = measure(replay, args.block, args.blocks, args.batch)
         print(f"{figures['frames_per_block']} frames per block: "

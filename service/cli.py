@@ -38,7 +38,7 @@ SERVE_FLAGS: dict[str, str] = {
     "stream_evict_after": "stream_evict_after_s", "stream_max_backlog": "stream_max_backlog",
     "stream_batch_max_frames": "stream_batch_max_frames",
     "grace_period": "grace_period_s", "on_model_error": "on_model_error", "mc": "mc",
-    "mc_samples": "mc_samples", "warmup_iterations": "warmup_iterations",
+    "mc_samples": "mc_samples", "max_neighbours": "max_neighbours", "warmup_iterations": "warmup_iterations",
     "latency_budget": "latency_budget_s", "log_level": "log_level",
 }
 
@@ -159,6 +159,9 @@ def add_serve_command(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--mc", action=argparse.BooleanOptionalAction, default=None,
                     help="Monte-Carlo Tail-Index std by default (requests may override)")
     sv.add_argument("--mc-samples", type=int, help="Monte-Carlo samples (default: the checkpoint's)")
+    sv.add_argument("--max-neighbours", type=int, metavar="N",
+                    help="neighbours each target's forecast sees, nearest first (default: the model "
+                         "profile's); fewer makes a planner's frame of many targets faster")
     sv.add_argument("--warmup-iterations", type=int, help="warm-up passes before ready (default 3)")
     sv.add_argument("--latency-budget", type=float, help="seconds; slower requests count as budget misses")
     sv.add_argument("--log-level", choices=["critical", "error", "warning", "info", "debug"])

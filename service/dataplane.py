@@ -514,6 +514,7 @@ class DataPlane:
             ort = OrtOptions(intra_op_threads=self.settings.resolved_intra_op_threads()) if backend == "onnx" else None
             predictor = load_predictor(path, backend, self.settings.mc_samples, ort_options=ort,
                                        device=self.settings.device)
+            predictor.limit_neighbours(self.settings.max_neighbours)
         except ModelLoadError as e:
             self.load_error = str(e)
             raise
@@ -594,7 +595,9 @@ class DataPlane:
         assert p is not None
         return ModelCardOut(**info.model_dump(), sha256=p.info.get("sha256"), num_modes=p.num_modes,
                             dt=p.profile.dt, history_seconds=p.profile.history_seconds,
-                            future_seconds=p.profile.future_seconds, card=dict(p.info.get("card") or {}),
+                            future_seconds=p.profile.future_seconds,
+                            max_neighbours=p.max_neighbours or p.profile.max_agents,
+                            card=dict(p.info.get("card") or {}),
                             metric_normalization=self._metric_normalization())
 
     def _metric_normalization(self) -> dict[str, list[Any]] | None:

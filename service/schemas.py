@@ -321,6 +321,8 @@ class ModelCardOut(BaseModel):
     dt: float = Field(description="model step, seconds")
     history_seconds: float = Field(description="history a target needs (current frame included)")
     future_seconds: float
+    max_neighbours: int | None = Field(None, description="neighbours each target's forecast sees, nearest first "
+                                                         "(saml serve --max-neighbours, else the profile's)")
     card: dict[str, Any] = Field(default_factory=dict, description="training data and validation metrics")
     metric_normalization: dict[str, list[Any]] | None = Field(
         None, description="{names, mean, std} of log1p of the 14 metrics on the training split (the Tail "

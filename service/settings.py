@@ -27,6 +27,10 @@ class ServiceSettings(BaseSettings):
                                                         "backend onnx or torchscript (default "
                                                         "$XDG_CACHE_HOME/saml/exports, ~/.cache/saml/exports)")
     mc_samples: int | None = Field(None, ge=1, le=256, description="Monte-Carlo samples (default: the checkpoint's)")
+    max_neighbours: int | None = Field(None, ge=1, description="neighbours each target's forecast sees, nearest "
+                                                               "first (default: the model profile's, 32 on "
+                                                               "highway); fewer is a faster forward over many "
+                                                               "targets at a small cost in accuracy (README)")
     mc: bool = Field(False, description="Monte-Carlo Tail-Index std when a request does not say")
     warmup_iterations: int = Field(3, ge=0, le=100)
     on_model_error: Literal["exit", "not_ready"] = Field(

@@ -354,6 +354,8 @@ class Predictor:
         num_modes: K of the model.
         info: model name, version, profile, backend, sha256, card.
         lane_cache: per-map lane shape features, or None to encode lanes on every call.
+        max_neighbours: neighbours each target's sample keeps, nearest first (None: the
+            profile's ``max_agents``, what the model trained with); see :meth:`limit_neighbours`.
     """
 
     backend: Backend
@@ -361,6 +363,21 @@ class Predictor:
     num_modes: int
     info: dict[str, Any] = field(default_factory=dict)
     lane_cache: LaneCache | None = field(default_factory=LaneCache)
+    max_neighbours: int | None = None
+
+    def limit_neighbours(self, n: int | None) -> None:
+        """Keep at most ``n`` neighbours per target (None: the profile's). The forward's cost over
+        many targets grows with the agent slots (the neighbour GRU encodes every neighbour in each
+        target's frame), so a planner's frame of 20 targets runs faster with fewer; the forecasts
+        and the Tail Index then see only the nearest ``n`` (the README measures what it costs).
+
+        Raises:
+            ValueError: ``n`` outside 1..``profile.max_agents``.
+        """
+        if n is not None and not 1 <= n <= self.profile.max_agents:
+            raise ValueError(f"max_neighbours must be in 1..{self.profile.max_agents} (the {self.profile.name} "
+                             f"profile's), got {n}")
+        self.max_neighbours = n
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, mc_samples: int | None = None,
@@ -448,7 +465,8 @@ class Predictor:
             return PreparedCall([], [], k, mc, None, 0.0)
         segments, shapes = cache.get(scene.lanes, self.profile, self.backend) if cache is not None \
             else (LaneSegments.of(scene.lanes, self.profile), None)
-        samples = build_samples(scene, list(targets), self.profile, segments=segments)
+        samples = build_samples(scene, list(targets), self.profile, max_agents=self.max_neighbours,
+                                segments=segments)
         lane_shapes = None if shapes is None else self._gather_shapes(samples, shapes)
         return PreparedCall(samples, list(targets), k, mc, lane_shapes, time.perf_counter() - t0)
 

@@ -176,3 +176,24 @@ def test_exported_backends_serve_the_same_numbers(tiny_checkpoint, predictor, ex
         assert got.modes[0].x == pytest.approx(ref.modes[0].x, abs=1e-3)
         assert got.metrics == pytest.approx(ref.metrics, abs=1e-4)
     dp.close()
+
+
+def test_max_neighbours_keeps_each_targets_nearest_and_is_checked_at_load(tiny_checkpoint):
+    scene = build_scene(PredictRequest.model_validate(highway_request(num_neighbours=6)))
+    p = load_predictor(tiny_checkpoint)
+    full = p.prepare(scene, ["ego"]).samples[0]
+    p.limit_neighbours(2)
+    cut = p.prepare(scene, ["ego"]).samples[0]
+    assert full.hist_mask.any(-1).sum() == 6 and cut.hist_mask.any(-1).sum() == 3  # one is beyond 80 m
+    np.testing.assert_array_equal(cut.hist[:3], full.hist[:3])  # the target, then its 2 nearest
+    assert len(p.predict(scene, ["ego"])[0].modes) == p.num_modes
+    with pytest.raises(ValueError, match="max_neighbours must be in 1..32"):
+        p.limit_neighbours(33)
+
+    dp = plane(tiny_checkpoint, max_neighbours=4)
+    dp.load()
+    dp.warmup()
+    assert dp.model_card().max_neighbours == 4
+    assert plane(tiny_checkpoint, predictor=load_predictor(tiny_checkpoint)).model_card().max_neighbours == 32
+    with pytest.raises(ModelLoadError, match="max_neighbours must be in 1..32"):
+        plane(tiny_checkpoint, max_neighbours=40).load()
