@@ -20,15 +20,23 @@ Urban searches the demand (``demand_scale``) and the traffic lights' green time
 (``green_scale``) with the driver parameters; highway the demand and the regime shares.
 
 ``--sensor`` searches instead how the simulated vehicles are observed (:mod:`model.data.sim.sensor`:
-the position error's spread and correlation time, kinematics derived from the observed positions as
-the recorded-data loaders derive them), with the traffic and event rates of the existing preset
-``--name`` kept as they are, by the same objective; the result is written back into that preset::
+the position error's spread and correlation time, the mean time between the tracker's fixes,
+kinematics derived from the observed positions as the recorded-data loaders derive them), with the
+traffic and event rates of the existing preset ``--name`` kept as they are, by the same objective
+(trial 0 observes exactly; trial 1 is the preset's own sensor, when it has one); the result is
+written back into that preset::
 
     python -m model.data.sim.calibrate --name highway-us101 --profile highway --sensor \
         --target 'commonroad:../shared/data/ngsim-us101-commonroad?groups=1-14' --trials 24
 
-writes ``model/data/sim/presets/NAME.json`` (the best parameters and how they were found) and a
-CSV of every trial (``--log``).
+``--refit-traffic`` runs the traffic search again on an existing preset with every trial observed
+through that preset's sensor model, over the wider ``REFIT_SPACE``, from the preset's traffic::
+
+    python -m model.data.sim.calibrate --name highway-us101 --profile highway --refit-traffic \
+        --target 'commonroad:../shared/data/ngsim-us101-commonroad?groups=1-14' --trials 80
+
+Each writes ``model/data/sim/presets/NAME.json`` (the best parameters and how they were found) and
+a CSV of every trial (``--log``).
 """
 
 from __future__ import annotations
@@ -70,7 +78,12 @@ SEARCH_SPACE: dict[str, tuple[float, float, bool]] = {
 SENSOR_SPACE: dict[str, tuple[float, float, bool]] = {
     "position_std_m": (0.02, 1.5, True),
     "correlation_s": (0.1, 3.0, True),
+    "fix_interval_s": (0.1, 3.0, True),  # 0.1 s = the step: every step a fix
 }
+# the refit of a preset's traffic under its sensor (--refit-traffic) reaches slower and denser
+# traffic: the first highway search ended at two bounds of SEARCH_SPACE (desired speed x 0.65 of
+# 0.6, demand x 1.30 of 1.6) while NGSIM US-101 runs slower still
+REFIT_SPACE = {**SEARCH_SPACE, "demand_scale": (0.6, 2.5, True), "speed_factor_mean": (0.4, 1.1, False)}
 HIGHWAY_ONLY = ("congested_share", "free_share")
 URBAN_ONLY = ("green_scale",)
 
@@ -107,6 +120,47 @@ def search_space(profile: str) -> dict[str, tuple[float, float, bool]]:
     return {k: v for k, v in SEARCH_SPACE.items() if k not in left_out}
 
 
+def _traffic_search(profile: str, target_q: dict[str, np.ndarray], space: dict[str, tuple[float, float, bool]],
+                    rates: EventRates, first: dict[str, float], trials: int, scenes: int, runs: int, seed: int,
+                    workers: int, progress: bool, simulate_fn: Callable[..., dict[str, np.ndarray]],
+                    max_minutes: float | None, sensor: SensorModel | None = None
+                    ) -> tuple[TrafficParams, EventRates, list[dict[str, Any]], Any]:
+    """The TPE search over ``space`` from the trial ``first``; returns the best traffic, the
+    event rates with its congested share written back, every trial's row and the study."""
+    import optuna
+
+    rows: list[dict[str, Any]] = []
+    extra = {} if sensor is None else {"sensor": sensor}
+
+    def score(trial: "optuna.Trial") -> float:
+        params = {k: trial.suggest_float(k, lo, hi, log=log_scale) for k, (lo, hi, log_scale) in space.items()}
+        traffic = TrafficParams(**params)
+        value, w1 = objective_of(simulate_fn(profile, traffic, rates, scenes, runs, seed, workers, **extra), target_q)
+        rows.append({"trial": trial.number, "objective": round(value, 6), **params,
+                     **{f"w1_{k}": v for k, v in w1.items()}})
+        return value
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
+    study.enqueue_trial({k: float(np.clip(first[k], lo, hi)) for k, (lo, hi, _) in space.items()})
+    study.optimize(score, n_trials=trials, show_progress_bar=progress,
+                   timeout=None if max_minutes is None else 60.0 * max_minutes)
+    best = TrafficParams(**study.best_params)
+    if best.congested_share is not None:  # stored where simulate reads it: the event rates
+        rates = replace(rates, stop_and_go=best.congested_share)
+        best = replace(best, congested_share=None)
+    return best, rates, rows, study
+
+
+def _search_record(target: str, target_split: str | None, rows: list[dict[str, Any]], scenes: int, runs: int,
+                   seed: int, study: Any, start: float, reference: str) -> dict[str, Any]:
+    return {"target": target, "target_split": target_split or "all", "trials": len(rows),
+            "scenes_per_trial": scenes, "runs_per_trial": runs, "seed": seed,
+            "objective": "mean over quantities of W1 / std(target)",
+            reference: rows[0]["objective"], "objective_best": round(study.best_value, 6),
+            "best_trial": study.best_trial.number, "seconds": round(time.time() - start, 1)}
+
+
 def calibrate(name: str, profile: str, target: str, trials: int, scenes: int = 300, runs: int = 6,
               seed: int = 0, workers: int = 2, rates: EventRates | None = None,
               log: str | Path | None = None, out_dir: str | Path = PRESET_DIR,
@@ -116,45 +170,46 @@ def calibrate(name: str, profile: str, target: str, trials: int, scenes: int = 3
     """Run the search (module docstring) and write the preset; returns it. ``target_split``:
     fit only that split of the target (None: every window); ``max_minutes`` stops the search
     after the trial running then (``calibration["trials"]`` is the number done)."""
-    import optuna
-
     rates = rates or EventRates()
     target_q = collect_quantities(open_dataset(target, profile, target_split), get_profile(profile).dt)
-    space = search_space(profile)
-    rows: list[dict[str, Any]] = []
     start = time.time()
-
-    def score(trial: "optuna.Trial") -> float:
-        params = {k: trial.suggest_float(k, lo, hi, log=log_scale) for k, (lo, hi, log_scale) in space.items()}
-        traffic = TrafficParams(**params)
-        value, w1 = objective_of(simulate_fn(profile, traffic, rates, scenes, runs, seed, workers), target_q)
-        rows.append({"trial": trial.number, "objective": round(value, 6), **params,
-                     **{f"w1_{k}": v for k, v in w1.items()}})
-        return value
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
-    default = TrafficParams().to_dict()
-    default["congested_share"] = rates.stop_and_go
-    study.enqueue_trial({k: default[k] for k in space})
-    study.optimize(score, n_trials=trials, show_progress_bar=progress,
-                   timeout=None if max_minutes is None else 60.0 * max_minutes)
-    best = TrafficParams(**study.best_params)
-    if best.congested_share is not None:  # stored where simulate reads it: the event rates
-        rates = replace(rates, stop_and_go=best.congested_share)
-        best = replace(best, congested_share=None)
+    default = {**TrafficParams().to_dict(), "congested_share": rates.stop_and_go}
+    best, rates, rows, study = _traffic_search(profile, target_q, search_space(profile), rates, default, trials,
+                                               scenes, runs, seed, workers, progress, simulate_fn, max_minutes)
     if log:
         _write_log(rows, log)
-    preset = Preset(name, profile, rates, best,
-                    description=f"{profile} traffic fitted to {target}",
-                    calibration={"target": target, "target_split": target_split or "all",
-                                 "trials": len(rows), "scenes_per_trial": scenes,
-                                 "runs_per_trial": runs, "seed": seed,
-                                 "objective": "mean over quantities of W1 / std(target)",
-                                 "objective_default_traffic": rows[0]["objective"],
-                                 "objective_best": round(study.best_value, 6),
-                                 "best_trial": study.best_trial.number,
-                                 "seconds": round(time.time() - start, 1)})
+    preset = Preset(name, profile, rates, best, description=f"{profile} traffic fitted to {target}",
+                    calibration=_search_record(target, target_split, rows, scenes, runs, seed, study, start,
+                                               "objective_default_traffic"))
+    preset.write(out_dir)
+    return preset
+
+
+def refit_traffic(name: str, target: str, trials: int, scenes: int = 300, runs: int = 6, seed: int = 0,
+                  workers: int = 2, log: str | Path | None = None, out_dir: str | Path = PRESET_DIR,
+                  progress: bool = True,
+                  simulate_fn: Callable[..., dict[str, np.ndarray]] = simulate_quantities,
+                  target_split: str | None = None, max_minutes: float | None = None,
+                  profile: str | None = None) -> Preset:
+    """Fit preset ``name``'s traffic again, every trial observed through the preset's own sensor
+    model (the first traffic search ran without one), over ``REFIT_SPACE``; the first trial is
+    the preset's traffic as it is (the reference). Writes the preset back, its sensor kept and
+    the search recorded as ``calibration["traffic_refit"]``; returns it."""
+    preset = load_preset(name, out_dir)
+    if profile is not None and profile != preset.profile:
+        raise ValueError(f"preset {name} is a {preset.profile} preset, not --profile {profile}")
+    target_q = collect_quantities(open_dataset(target, preset.profile, target_split), get_profile(preset.profile).dt)
+    space = {k: REFIT_SPACE[k] for k in search_space(preset.profile)}
+    start = time.time()
+    current = {**preset.traffic.to_dict(), "congested_share": preset.rates.stop_and_go}
+    best, rates, rows, study = _traffic_search(preset.profile, target_q, space, preset.rates, current, trials,
+                                               scenes, runs, seed, workers, progress, simulate_fn, max_minutes,
+                                               sensor=preset.sensor)
+    if log:
+        _write_log(rows, log)
+    calibration = {**preset.calibration, "traffic_refit": _search_record(
+        target, target_split, rows, scenes, runs, seed, study, start, "objective_preset_traffic")}
+    preset = replace(preset, rates=rates, traffic=best, calibration=calibration)
     preset.write(out_dir)
     return preset
 
@@ -180,7 +235,7 @@ def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, run
 
     def score(trial: "optuna.Trial") -> float:
         if trial.number == 0:
-            sensor, params = SensorModel(), {"position_std_m": 0.0, "correlation_s": 0.5}
+            sensor, params = SensorModel(), {"position_std_m": 0.0, "correlation_s": 0.5, "fix_interval_s": 0.0}
         else:
             params = {k: trial.suggest_float(k, lo, hi, log=log_scale) for k, (lo, hi, log_scale) in SENSOR_SPACE.items()}
             sensor = SensorModel(**params, derive_kinematics=True)
@@ -192,6 +247,9 @@ def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, run
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="minimize", sampler=optuna.samplers.TPESampler(seed=seed))
+    study.enqueue_trial({})  # trial 0: observed exactly (its parameters are not used)
+    if preset.sensor.enabled:
+        study.enqueue_trial(_in_space(preset.sensor))
     study.optimize(score, n_trials=trials, show_progress_bar=progress,
                    timeout=None if max_minutes is None else 60.0 * max_minutes)
     best = study.best_trial
@@ -206,6 +264,13 @@ def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, run
     preset = replace(preset, sensor=sensor, calibration=calibration)
     preset.write(out_dir)
     return preset
+
+
+def _in_space(sensor: SensorModel) -> dict[str, float]:
+    """``sensor``'s parameters clipped into ``SENSOR_SPACE`` (a fix every step is its low end)."""
+    values = {"position_std_m": sensor.position_std_m, "correlation_s": sensor.correlation_s,
+              "fix_interval_s": sensor.fix_interval_s}
+    return {k: float(np.clip(values[k], lo, hi)) for k, (lo, hi, _) in SENSOR_SPACE.items()}
 
 
 def _write_log(rows: list[dict[str, Any]], path: str | Path) -> None:
@@ -233,9 +298,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--log", help="CSV of every trial's parameters and distances")
     ap.add_argument("--out-dir", default=str(PRESET_DIR))
     ap.add_argument("--quiet", action="store_true")
-    ap.add_argument("--sensor", action="store_true",
-                    help="fit the sensor model of the existing preset --name (its traffic kept)")
+    mode = ap.add_mutually_exclusive_group()
+    mode.add_argument("--sensor", action="store_true",
+                      help="fit the sensor model of the existing preset --name (its traffic kept)")
+    mode.add_argument("--refit-traffic", action="store_true",
+                      help="fit the traffic of the existing preset --name again, observed through its "
+                           "sensor model (its sensor kept)")
     args = ap.parse_args(argv)
+    if args.refit_traffic:
+        preset = refit_traffic(args.name, args.target, args.trials, args.scenes, args.runs, args.seed,
+                               args.workers, log=args.log, out_dir=args.out_dir, progress=not args.quiet,
+                               target_split=args.target_split, max_minutes=args.max_minutes,
+                               profile=args.profile)
+        c = preset.calibration["traffic_refit"]
+        print(f"{preset.name}: objective {c['objective_preset_traffic']:.4f} (its traffic) -> "
+              f"{c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}); "
+              f"wrote {Path(args.out_dir) / (preset.name + '.json')}")
+        return 0
     if args.sensor:
         preset = calibrate_sensor(args.name, args.target, args.trials, args.scenes, args.runs, args.seed,
                                   args.workers, log=args.log, out_dir=args.out_dir, progress=not args.quiet,

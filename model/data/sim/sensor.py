@@ -11,10 +11,19 @@ traffic has to be observed the same way.
 ``SensorModel.observe`` replaces each vehicle's centre ``x, y`` by ``x + e_x, y + e_y``, with
 ``e`` a stationary first-order autoregressive (Ornstein-Uhlenbeck) process per axis: standard
 deviation ``position_std_m``, correlation time ``correlation_s``, drawn on the run's step grid so
-that every window of a vehicle sees the same errors. With ``derive_kinematics`` the velocity and
-heading are then derived from the observed positions exactly as the recorded-data loaders do
-(backward difference over ``window_s``). The default model observes nothing: the simulation as
-it was.
+that every window of a vehicle sees the same errors.
+
+With ``fix_interval_s`` the tracker fixes a vehicle only now and then: each step of a track is a
+fix with probability ``STEP_S / fix_interval_s`` (the first and last always are), and between two
+fixes the recorded centre is the straight line between their observed positions. A track is then
+stretches of constant velocity joined by kinks, which is what NGSIM's video-extracted positions
+look like (a quarter of their 0.1 s second differences are under 0.4 mm, with heavy tails): a
+spike at zero in the acceleration, jerk and yaw rate, and wide tails. An error process alone
+widens the centre of those distributions instead.
+
+With ``derive_kinematics`` the velocity and heading are then derived from the observed positions
+exactly as the recorded-data loaders do (backward difference over ``window_s``). The default
+model observes nothing: the simulation as it was.
 """
 
 from __future__ import annotations
@@ -33,15 +42,18 @@ class SensorModel:
     position_std_m: float = 0.0
     correlation_s: float = 0.5
     derive_kinematics: bool = False
+    fix_interval_s: float = 0.0  # mean seconds between tracker fixes; 0: every step is one
 
     def __post_init__(self) -> None:
         if self.position_std_m < 0 or self.correlation_s <= 0:
             raise ValueError(f"SensorModel: position_std_m must be >= 0 and correlation_s > 0, got "
                              f"{self.position_std_m} and {self.correlation_s}")
+        if self.fix_interval_s < 0:
+            raise ValueError(f"SensorModel: fix_interval_s must be >= 0, got {self.fix_interval_s}")
 
     @property
     def enabled(self) -> bool:
-        return self.position_std_m > 0 or self.derive_kinematics
+        return self.position_std_m > 0 or self.derive_kinematics or self.fix_interval_s > STEP_S
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -61,6 +73,13 @@ class SensorModel:
             out[k] = phi * out[k - 1] + innovation * shocks[k]
         return out
 
+    def fixes(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``[n]`` bool: which of a track's ``n`` steps the tracker fixes (first and last always)."""
+        fixed = rng.random(n) < min(1.0, STEP_S / self.fix_interval_s) if self.fix_interval_s > 0 \
+            else np.ones(n, dtype=bool)
+        fixed[0] = fixed[-1] = True
+        return fixed
+
     def observe(self, rec: RunRecording, rng: np.random.Generator, window_s: float) -> RunRecording:
         """``rec`` with every vehicle's centre, velocity and heading as this sensor sees them
         (changed in place; also returned). ``window_s``: the kinematics' differencing window."""
@@ -73,6 +92,11 @@ class SensorModel:
             for j, tr in enumerate(tracks):
                 tr.x = tr.x + e[tr.k, j, 0]
                 tr.y = tr.y + e[tr.k, j, 1]
+        if self.fix_interval_s > STEP_S:
+            for tr in tracks:
+                fixed = self.fixes(len(tr.k), rng)
+                tr.x = np.interp(tr.k, tr.k[fixed], tr.x[fixed])
+                tr.y = np.interp(tr.k, tr.k[fixed], tr.y[fixed])
         if self.derive_kinematics:
             for tr in tracks:
                 tr.vx, tr.vy, tr.heading = causal_kinematics(tr.t, tr.x, tr.y, window_s)

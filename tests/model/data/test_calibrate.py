@@ -84,6 +84,31 @@ def test_the_sensor_search_fits_the_error_spread_and_keeps_the_traffic(tmp_path,
     assert isinstance(preset.sensor, SensorModel)
 
 
+def test_the_traffic_refit_sees_the_sensor_reaches_slower_traffic_and_keeps_the_rest(tmp_path, monkeypatch):
+    # the target (12.5 m/s) is 25 m/s x 0.5: below SEARCH_SPACE's speed bound, inside REFIT_SPACE's
+    target_dir = write_synthetic_shards(tmp_path / "target", n=30)
+    sensor = SensorModel(position_std_m=0.05, derive_kinematics=True, fix_interval_s=0.4)
+    Preset("fit", "highway", EventRates(hard_brake=5.0), TrafficParams(speed_factor_mean=0.9),
+           calibration={"trials": 3}, sensor=sensor).write(tmp_path)
+    seen = []
+
+    def fake_simulate(profile, traffic, rates, scenes, runs, seed, workers, sensor):
+        seen.append((traffic.speed_factor_mean, sensor))
+        return quantities(25.0 * traffic.speed_factor_mean, seed=seed)
+
+    import model.data.sim.calibrate as cal
+
+    monkeypatch.setattr(cal, "collect_quantities", lambda ds, dt, max_windows=None: quantities(12.5, seed=7))
+    preset = cal.refit_traffic("fit", f"sim:{target_dir}", trials=40, out_dir=tmp_path, progress=False,
+                               simulate_fn=fake_simulate)
+    assert seen[0][0] == 0.9 and all(s == sensor for _, s in seen)  # from the preset, through its sensor
+    assert preset.traffic.speed_factor_mean == pytest.approx(0.5, abs=0.04)
+    refit = preset.calibration["traffic_refit"]
+    assert refit["objective_best"] < refit["objective_preset_traffic"] and refit["trials"] == 40
+    assert preset.calibration["trials"] == 3 and preset.sensor == sensor and preset.rates.hard_brake == 5.0
+    assert load_preset("fit", tmp_path) == preset
+
+
 def test_a_real_search_simulates_every_trial_and_writes_the_preset(tmp_path):
     pytest.importorskip("libsumo")
     target = write_synthetic_shards(tmp_path / "target", n=40)

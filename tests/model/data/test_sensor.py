@@ -72,3 +72,28 @@ def test_a_preset_carries_its_sensor_and_refuses_a_bad_one(tmp_path):
     assert load_preset("exact", tmp_path).sensor == SensorModel()
     with pytest.raises(ValueError, match="correlation_s"):
         SensorModel(position_std_m=0.1, correlation_s=0.0)
+
+
+def test_between_tracker_fixes_a_track_is_a_straight_line():
+    sensor = SensorModel(fix_interval_s=0.5)  # a fix every 5 steps on average, no position error
+    t = _track("a", 0, 400, 20.0)
+    t.y = 3.5 + 0.5 * np.sin(t.k * STEP_S)  # a weave, so that straight lines differ from the truth
+    true_y = t.y.copy()
+    sensor.observe(_recording(t), np.random.default_rng(2), window_s=0.2)
+    fixed = sensor.fixes(400, np.random.default_rng(2))  # the same draw
+    assert fixed[0] and fixed[-1] and 0.12 < fixed.mean() < 0.28
+    np.testing.assert_allclose(t.y[fixed], true_y[fixed])  # exact at the fixes
+    kinks = np.abs(np.diff(t.y, 2)) > 1e-9  # second differences: zero inside every stretch
+    assert kinks.sum() <= fixed.sum() and not kinks[~fixed[1:-1]].any()
+    assert np.abs(t.y - true_y).max() > 1e-4
+
+
+def test_a_fix_every_step_changes_nothing_and_a_negative_interval_is_refused():
+    t = _track("a", 0, 50, 15.0)
+    before = t.x.copy()
+    assert not SensorModel(fix_interval_s=STEP_S).enabled
+    SensorModel(fix_interval_s=STEP_S).observe(_recording(t), np.random.default_rng(0), window_s=0.2)
+    np.testing.assert_array_equal(t.x, before)
+    assert SensorModel.from_dict({"position_std_m": 0.03, "correlation_s": 2.0}).fix_interval_s == 0.0
+    with pytest.raises(ValueError, match="fix_interval_s"):
+        SensorModel(fix_interval_s=-1.0)
