@@ -78,12 +78,15 @@ checkpoint-highway: setup
 	  --summary runs/highway/train_summary.json --datacard data/sim-highway-60k/datacard.json \
 	  --command "make checkpoint-highway" $(REAL_HIGHWAY)
 
-# The same recipe on the traffic fitted to NGSIM US-101 groups 1-14 and observed through the
-# preset's sensor model (saml simulate --preset highway-us101; docs/results/sim_to_real/README.md),
-# with the constant-velocity prior (better on NGSIM than the acceleration prior here), scored on
-# the unseen groups 15-20.
+# The same recipe on the traffic fitted to NGSIM US-101 groups 1-14 and observed through a
+# sensor model (docs/results/sim_to_real/README.md), with the constant-velocity prior (better on
+# NGSIM than the acceleration prior here), scored on the unseen groups 15-20. The shipped model
+# trained on highway-us101-ou, the preset before its tracker fixes: from the tracker-observed
+# preset this recipe transfers worse after 3 000 steps (NGSIM groups 13-14 RMSE_5s 1.37 x CV
+# against 1.07 x), and better after 1 000 steps but with a classifier that ranks one mode first
+# in 99.9 % of the windows (docs/results/sim_to_real/README.md), so neither replaced it.
 checkpoint-highway-us101: setup
-	$(BIN)/saml simulate --preset highway-us101 --scenes 60000 --seed 0 --out data/sim-us101-sensor-60k --quiet
+	$(BIN)/saml simulate --preset highway-us101-ou --scenes 60000 --seed 0 --out data/sim-us101-sensor-60k --quiet
 	$(BIN)/saml train --data sim:data/sim-us101-sensor-60k --profile highway --epochs 1000 \
 	  --max-steps 3000 --max-minutes 110 --eval-every-samples 128000 --refit-mode-head 30 --seed 0 \
 	  --model-config '{"kinematic_prior": "cv"}' --out runs/highway-us101-sensor-cv --quiet $(RESUME)
