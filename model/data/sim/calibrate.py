@@ -185,6 +185,16 @@ def calibrate(name: str, profile: str, target: str, trials: int, scenes: int = 3
     return preset
 
 
+def _preset_and_target(name: str, out_dir: str | Path, profile: str | None, target: str,
+                       target_split: str | None) -> tuple[Preset, dict[str, np.ndarray]]:
+    """The existing preset ``name`` (``profile``, if given, must be its) and the target's quantities."""
+    preset = load_preset(name, out_dir)
+    if profile is not None and profile != preset.profile:
+        raise ValueError(f"preset {name} is a {preset.profile} preset, not --profile {profile}")
+    return preset, collect_quantities(open_dataset(target, preset.profile, target_split),
+                                      get_profile(preset.profile).dt)
+
+
 def refit_traffic(name: str, target: str, trials: int, scenes: int = 300, runs: int = 6, seed: int = 0,
                   workers: int = 2, log: str | Path | None = None, out_dir: str | Path = PRESET_DIR,
                   progress: bool = True,
@@ -195,10 +205,7 @@ def refit_traffic(name: str, target: str, trials: int, scenes: int = 300, runs: 
     model (the first traffic search ran without one), over ``REFIT_SPACE``; the first trial is
     the preset's traffic as it is (the reference). Writes the preset back, its sensor kept and
     the search recorded as ``calibration["traffic_refit"]``; returns it."""
-    preset = load_preset(name, out_dir)
-    if profile is not None and profile != preset.profile:
-        raise ValueError(f"preset {name} is a {preset.profile} preset, not --profile {profile}")
-    target_q = collect_quantities(open_dataset(target, preset.profile, target_split), get_profile(preset.profile).dt)
+    preset, target_q = _preset_and_target(name, out_dir, profile, target, target_split)
     space = {k: REFIT_SPACE[k] for k in search_space(preset.profile)}
     start = time.time()
     current = {**preset.traffic.to_dict(), "congested_share": preset.rates.stop_and_go}
@@ -225,11 +232,8 @@ def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, run
     ``profile``, if given, must be the preset's."""
     import optuna
 
-    preset = load_preset(name, out_dir)
-    if profile is not None and profile != preset.profile:
-        raise ValueError(f"preset {name} is a {preset.profile} preset, not --profile {profile}")
+    preset, target_q = _preset_and_target(name, out_dir, profile, target, target_split)
     profile = preset.profile
-    target_q = collect_quantities(open_dataset(target, profile, target_split), get_profile(profile).dt)
     rows: list[dict[str, Any]] = []
     start = time.time()
 
@@ -305,36 +309,22 @@ def main(argv: list[str] | None = None) -> int:
                       help="fit the traffic of the existing preset --name again, observed through its "
                            "sensor model (its sensor kept)")
     args = ap.parse_args(argv)
-    if args.refit_traffic:
-        preset = refit_traffic(args.name, args.target, args.trials, args.scenes, args.runs, args.seed,
-                               args.workers, log=args.log, out_dir=args.out_dir, progress=not args.quiet,
-                               target_split=args.target_split, max_minutes=args.max_minutes,
-                               profile=args.profile)
-        c = preset.calibration["traffic_refit"]
-        print(f"{preset.name}: objective {c['objective_preset_traffic']:.4f} (its traffic) -> "
-              f"{c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}); "
-              f"wrote {Path(args.out_dir) / (preset.name + '.json')}")
-        return 0
-    if args.sensor:
-        preset = calibrate_sensor(args.name, args.target, args.trials, args.scenes, args.runs, args.seed,
-                                  args.workers, log=args.log, out_dir=args.out_dir, progress=not args.quiet,
-                                  target_split=args.target_split, max_minutes=args.max_minutes,
-                                  profile=args.profile)
-        c = preset.calibration["sensor_search"]
-        print(f"{preset.name}: objective {c['objective_exact_sensor']:.4f} (observed exactly) -> "
-              f"{c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}): {preset.sensor}; "
-              f"wrote {Path(args.out_dir) / (preset.name + '.json')}")
-        return 0
-    preset = calibrate(args.name, args.profile, args.target, args.trials, args.scenes, args.runs,
-                       args.seed, args.workers, log=args.log, out_dir=args.out_dir,
-                       progress=not args.quiet, target_split=args.target_split,
-                       max_minutes=args.max_minutes)
-    c = preset.calibration
-    print(f"{preset.name}: objective {c['objective_default_traffic']:.4f} (built-in traffic) -> "
-          f"{c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}); "
+    on_preset = {"log": args.log, "out_dir": args.out_dir, "progress": not args.quiet,
+                 "target_split": args.target_split, "max_minutes": args.max_minutes}
+    search = (args.name, args.target, args.trials, args.scenes, args.runs, args.seed, args.workers)
+    if args.refit_traffic or args.sensor:
+        fit, record, reference = ((refit_traffic, "traffic_refit", "objective_preset_traffic") if args.refit_traffic
+                                  else (calibrate_sensor, "sensor_search", "objective_exact_sensor"))
+        preset = fit(*search, profile=args.profile, **on_preset)
+        c = preset.calibration[record]
+        found = f": {preset.sensor}" if args.sensor else ""
+    else:
+        preset = calibrate(args.name, args.profile, *search[1:], **on_preset)
+        c, reference, found = preset.calibration, "objective_default_traffic", ""
+    print(f"{preset.name}: objective {c[reference]:.4f} ({reference.removeprefix('objective_').replace('_', ' ')}) "
+          f"-> {c['objective_best']:.4f} (trial {c['best_trial']} of {c['trials']}){found}; "
           f"wrote {Path(args.out_dir) / (preset.name + '.json')}")
     return 0
-
 
 if __name__ == "__main__":
     raise SystemExit(main())

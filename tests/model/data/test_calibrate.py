@@ -162,3 +162,26 @@ def test_simulate_with_the_committed_preset_records_it(tmp_path, capsys):
                  "--out", str(tmp_path / "u")]) != 0
     assert "is a highway preset, not --profile urban" in capsys.readouterr().err
     assert not (tmp_path / "u").exists()
+
+
+@pytest.mark.parametrize("flag, fit, record", [("--refit-traffic", "refit_traffic", "traffic_refit"),
+                                               ("--sensor", "calibrate_sensor", "sensor_search"),
+                                               (None, "calibrate", None)])
+def test_the_command_runs_the_search_its_flag_names(flag, fit, record, monkeypatch, capsys):
+    import model.data.sim.calibrate as cal
+
+    calls = []
+    result = {"objective_preset_traffic": 0.3, "objective_exact_sensor": 0.3, "objective_default_traffic": 0.3,
+              "objective_best": 0.2, "best_trial": 4, "trials": 9}
+
+    def fake(*args, **kwargs):
+        calls.append((args, kwargs))
+        return Preset("x", "highway", EventRates(), TrafficParams(),
+                      calibration={record: result} if record else result)
+
+    monkeypatch.setattr(cal, fit, fake)
+    argv = ["--name", "x", "--profile", "highway", "--target", "sim:nowhere", "--trials", "9"]
+    assert cal.main(argv + ([flag] if flag else [])) == 0
+    (args, kwargs), = calls
+    assert args[0] == "x" and 9 in args and kwargs["progress"] is True
+    assert "0.3000" in capsys.readouterr().out
