@@ -4,6 +4,7 @@ predictor wrapper that is slow on purpose (overload)."""
 
 from __future__ import annotations
 
+import threading
 import time
 from pathlib import Path
 from typing import Any, Iterator
@@ -84,15 +85,18 @@ def load_service(tiny_checkpoint: Path) -> Iterator[RunningService]:  # noqa: F8
 
 
 class SlowPredictor:
-    """A real predictor that sleeps ``delay_s`` before every forecast (warm-up stays fast)."""
+    """A real predictor that sleeps ``delay_s`` before every forecast (warm-up stays fast);
+    ``started`` is set when a forecast begins, so a test can act while one is running."""
 
     def __init__(self, inner: Any, delay_s: float) -> None:
         self._inner = inner
         self.delay_s = delay_s
+        self.started = threading.Event()
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._inner, name)
 
     def predict(self, *args: Any, **kwargs: Any):
+        self.started.set()
         time.sleep(self.delay_s)
         return self._inner.predict(*args, **kwargs)

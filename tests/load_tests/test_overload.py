@@ -156,23 +156,29 @@ def test_a_stream_frame_is_refused_under_overload_and_the_stream_goes_on(slow_se
 def backlog_service(tiny_checkpoint):
     settings = make_settings(tiny_checkpoint, workers=1, stream_max_backlog=1)
     dp = DataPlane(settings, ServiceMetrics(settings.latency_budget_s, settings.tail_thresholds))
-    dp.set_predictor(SlowPredictor(load_predictor(tiny_checkpoint), 0.3))
+    slow = SlowPredictor(load_predictor(tiny_checkpoint), 0.3)
+    dp.set_predictor(slow)
     svc = start_in_thread(settings, dataplane=dp)
-    yield svc
+    yield svc, slow
     stop_service(svc)
 
 
 def test_a_stream_that_sends_faster_than_it_is_answered_has_its_oldest_frames_dropped(backlog_service):
+    service, slow = backlog_service
+
     def frame(i: int) -> pb.Frame:
         return pb.Frame(frame_id=i, timestamp=0.1 * i, agents=[pb.AgentState(id="ego", type="vehicle", x=2.0 * i)])
 
     async def scenario():
-        async with grpc.aio.insecure_channel(backlog_service.grpc_target, options=GRPC_OPTIONS) as ch:
+        async with grpc.aio.insecure_channel(service.grpc_target, options=GRPC_OPTIONS) as ch:
             call = pb_grpc.MotionForecasterStub(ch).StreamPredict(timeout=60)
             for i in range(29):  # 2.8 s of history; no forecast yet, so these are fast
                 await call.write(frame(i))
                 await call.read()
-            for i in range(29, 35):  # frame 29 takes 0.3 s; 30 ... 34 pile up behind it
+            slow.started.clear()
+            await call.write(frame(29))  # its forecast takes 0.3 s; 30 ... 34 pile up behind it
+            assert await asyncio.get_running_loop().run_in_executor(None, slow.started.wait, 10.0)
+            for i in range(30, 35):
                 await call.write(frame(i))
             answers = [await call.read() for _ in range(6)]
             await call.done_writing()
