@@ -21,16 +21,16 @@ from typing import Any
 
 import numpy as np
 import torch
-from torch.utils.data import DataLoader, Subset
+from torch.utils.data import Subset
 
 from model.config import get_profile
 from model.data.sources import open_dataset
 from model.inference.checkpoint import load_checkpoint
 from model.metrics import compute_metrics, mode_errors
+from model.saml import SAML
 from model.scene import Batch
+from model.training.trainer import predict
 from model.transforms import collate
-
-OUTPUTS = ("loc", "prob", "ti", "category")
 
 
 def nearest_neighbours(batch: Batch, n: int) -> Batch:
@@ -42,16 +42,9 @@ def nearest_neighbours(batch: Batch, n: int) -> Batch:
     return Batch(**kw).trimmed()
 
 
-@torch.no_grad()
-def forecasts(net: torch.nn.Module, ds: Any, n: int) -> dict[str, np.ndarray]:
-    out: dict[str, list[np.ndarray]] = {k: [] for k in (*OUTPUTS, "fut", "fut_mask")}
-    for b in DataLoader(ds, batch_size=256, collate_fn=collate):
-        o = net(nearest_neighbours(b, n))
-        for k in OUTPUTS:
-            out[k].append(getattr(o, k).float().numpy())
-        out["fut"].append(b.fut.numpy())
-        out["fut_mask"].append(b.fut_mask.numpy())
-    return {k: np.concatenate(v) for k, v in out.items()}
+def forecasts(net: SAML, ds: Any, n: int) -> dict[str, np.ndarray]:
+    """``trainer.predict`` over ``ds`` with every batch cut to ``n`` neighbours."""
+    return predict(net, ds, collate_fn=lambda samples: nearest_neighbours(collate(samples), n))
 
 
 def row(p: dict[str, np.ndarray], ref: dict[str, np.ndarray], dt: float) -> dict[str, float]:

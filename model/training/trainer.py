@@ -28,7 +28,7 @@ import time
 from contextlib import nullcontext
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 import numpy as np
 import torch
@@ -227,12 +227,14 @@ def _dist_info() -> tuple[int, int]:
 
 
 @torch.no_grad()
-def predict(net: SAML, ds: Dataset, batch_size: int = 256) -> dict[str, np.ndarray]:
-    """Eval-mode forecasts over ``ds``: loc, prob, ti, category, metrics, fut, fut_mask."""
+def predict(net: SAML, ds: Dataset, batch_size: int = 256,
+            collate_fn: Callable[[list], Batch] = collate_trimmed) -> dict[str, np.ndarray]:
+    """Eval-mode forecasts over ``ds``: loc, prob, ti, category, metrics, fut, fut_mask
+    (``collate_fn`` builds each batch)."""
     net.eval()
     keys = ("loc", "prob", "ti", "category", "metrics")
     out: dict[str, list[np.ndarray]] = {k: [] for k in keys + ("fut", "fut_mask")}
-    for b in DataLoader(ds, batch_size=batch_size, collate_fn=collate_trimmed):
+    for b in DataLoader(ds, batch_size=batch_size, collate_fn=collate_fn):
         o = net(b)
         for k in keys:
             out[k].append(getattr(o, k).float().numpy())

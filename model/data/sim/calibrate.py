@@ -260,11 +260,8 @@ def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, run
     sensor = SensorModel(**best.params, derive_kinematics=True) if best.number else SensorModel()
     if log:
         _write_log(rows, log)
-    calibration = {**preset.calibration, "sensor_search": {
-        "target": target, "target_split": target_split or "all", "trials": len(rows),
-        "scenes_per_trial": scenes, "runs_per_trial": runs, "seed": seed,
-        "objective_exact_sensor": rows[0]["objective"], "objective_best": round(study.best_value, 6),
-        "best_trial": best.number, "seconds": round(time.time() - start, 1)}}
+    calibration = {**preset.calibration, "sensor_search": _search_record(
+        target, target_split, rows, scenes, runs, seed, study, start, "objective_exact_sensor")}
     preset = replace(preset, sensor=sensor, calibration=calibration)
     preset.write(out_dir)
     return preset
@@ -272,8 +269,7 @@ def calibrate_sensor(name: str, target: str, trials: int, scenes: int = 300, run
 
 def _in_space(sensor: SensorModel) -> dict[str, float]:
     """``sensor``'s parameters clipped into ``SENSOR_SPACE`` (a fix every step is its low end)."""
-    values = {"position_std_m": sensor.position_std_m, "correlation_s": sensor.correlation_s,
-              "fix_interval_s": sensor.fix_interval_s}
+    values = sensor.to_dict()
     return {k: float(np.clip(values[k], lo, hi)) for k, (lo, hi, _) in SENSOR_SPACE.items()}
 
 
