@@ -178,6 +178,11 @@ class SAMLConfig:
     # specialise, so none of them is the conditional mean that minimises the most likely mode's
     # RMSE; this term makes mode 0 that mean.
     mean_mode_weight: float = 0.0
+    # Windows the ELBO's KL weight 1 / N counts; 0: the training split's own size. A fine-tuning
+    # on a few hundred real windows weighs the Tail Perceiver's KL 1 / 644 instead of the
+    # pretraining's 1 / 48 000, which pulls the pretrained posterior back towards the prior; the
+    # ELBO over both data sets counts N_pretrain + N_finetune.
+    kl_num_train: int = 0
     lambda1: float = 1.0  # Tail-Index rank loss
     lambda2: float = 1.0  # meta loss
     w_sep: float = 1.0
@@ -207,6 +212,8 @@ class SAMLConfig:
             raise ValueError(f"cls_expected_ade must be >= 0, got {self.cls_expected_ade}")
         if self.mean_mode_weight < 0:
             raise ValueError(f"mean_mode_weight must be >= 0, got {self.mean_mode_weight}")
+        if self.kl_num_train < 0:
+            raise ValueError(f"kl_num_train must be >= 0, got {self.kl_num_train}")
         if isinstance(self.rss, dict):
             self.rss = RSSConfig(**self.rss)
 

@@ -13,8 +13,8 @@
   best-mode ADEs of the batch;
 * ``L_meta = w_sep * L_sep + w_maml * L_maml``;
 * ``kl``: the Tail Perceiver's ``KL(q || p)`` scaled by ``1 / num_train`` (the per-sample share
-  of the Bayes-by-backprop ELBO), or by ``KL_WEIGHT_WITHOUT_NUM_TRAIN`` when the training-set
-  size is not given.
+  of the Bayes-by-backprop ELBO; ``cfg.kl_num_train`` replaces ``num_train`` when set), or by
+  ``KL_WEIGHT_WITHOUT_NUM_TRAIN`` when the training-set size is not given.
 
 All per-step quantities are averaged over the valid future steps of a sample (``fut_mask``) and
 then over the batch, so every sample weighs the same whatever its horizon.
@@ -230,6 +230,7 @@ def saml_loss(out: "SAMLOutput", fut: Tensor, fut_mask: Tensor, cfg: SAMLConfig,
         maml = out.memory.loss_proto_adapted
     meta = cfg.w_sep * sep + cfg.w_maml * maml
 
+    num_train = cfg.kl_num_train or num_train
     kl_weight = KL_WEIGHT_WITHOUT_NUM_TRAIN if num_train is None else 1.0 / num_train
     kl = out.kl * kl_weight
 

@@ -259,6 +259,18 @@ def test_kl_weight_defaults_and_absent_memory() -> None:
     assert terms.sep.item() == 0.0 and terms.maml.item() == 0.0  # no memory
 
 
+def test_kl_num_train_replaces_the_split_size() -> None:
+    out = _output(_constant_modes([[0.0]], tf=2))
+    out.kl = torch.tensor(5000.0)
+    fut, mask = torch.zeros(1, 2, 2), torch.ones(1, 2)
+    own = saml_loss(out, fut, mask, SAMLConfig(), num_train=500)
+    pooled = saml_loss(out, fut, mask, SAMLConfig(kl_num_train=50_000), num_train=500)
+    assert own.kl.item() == pytest.approx(10.0) and pooled.kl.item() == pytest.approx(0.1)
+    assert pooled.total.item() == pytest.approx(own.total.item() - 9.9, rel=1e-6)
+    with pytest.raises(ValueError, match="kl_num_train"):
+        SAMLConfig(kl_num_train=-1)
+
+
 def test_bad_targets_raise_naming_the_field() -> None:
     out = _output(_constant_modes([[0.0, 1.0], [0.0, 1.0]], tf=3))
     with pytest.raises(ValueError, match="fut:"):
