@@ -163,7 +163,7 @@ def cmd_train(args: argparse.Namespace) -> int:
                      resume=args.resume, progress=not args.quiet, model_overrides=overrides,
                      eval_every_samples=args.eval_every_samples,
                      refit_mode_head_epochs=args.refit_mode_head, mirror_prob=args.mirror,
-                     ema_decay=args.ema)
+                     ema_decay=args.ema, kl_windows=args.kl_windows)
     summary = train(tc)
     print(f"trained {summary['steps']} steps in {summary['train_seconds']} s -> {args.out}/best.pt")
     return 0
@@ -247,6 +247,10 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
     tr.add_argument("--ema", type=float, default=0.0, metavar="DECAY",
                     help="validate and write best.pt with an exponential moving average of the "
                          "weights, DECAY per step, e.g. 0.999 (default 0: off)")
+    tr.add_argument("--kl-windows", choices=["split", "pooled"], default="split",
+                    help="windows the Tail Perceiver's KL weight 1/N counts: the training split's "
+                         "(default) or, with --init-from, the start's pretraining windows plus "
+                         "the split's (the ELBO over both data sets)")
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(func=cmd_train)
 

@@ -42,7 +42,8 @@ from model.data.sources import open_dataset
 from model.metrics import compute_metrics, mode_errors
 from model.saml import SAML
 from model.saml.losses import saml_loss
-from model.inference.checkpoint import load_checkpoint, read_checkpoint, save_checkpoint, state_manifest
+from model.inference.checkpoint import (LoadedCheckpoint, load_checkpoint, read_checkpoint, save_checkpoint,
+                                        state_manifest)
 from model.lane_sharing import share_lane_segments
 from model.training.ema import WeightEMA
 from model.training.mirror import mirror_rows, mirrored
@@ -98,6 +99,10 @@ class TrainConfig:
     # validation, best.pt and the learning curve use an exponential moving average of the
     # weights with this decay per step (model.training.ema; 0: off, the live weights)
     ema_decay: float = 0.0
+    # windows the Tail Perceiver's KL weight 1 / N counts: "split" (the training split's) or,
+    # fine-tuning, "pooled" (the start's pretraining windows plus the split's: the ELBO over
+    # both data sets, so a few hundred real windows do not pull the posterior to the prior)
+    kl_windows: str = "split"
 
 
 @dataclass(frozen=True)
@@ -381,16 +386,32 @@ class TrainingRun:
                           len(self.train_ds))
 
 
-def _build_model(tc: TrainConfig) -> tuple[SAMLConfig, SAML]:
+def pretraining_windows(loaded: LoadedCheckpoint) -> int:
+    """The windows a checkpoint's KL weight counted: its own ``kl_num_train`` (a fine-tuning
+    with pooled windows), else its training split's size."""
+    n = loaded.cfg.kl_num_train or loaded.raw.get("data", {}).get("num_train", 0)
+    if not n:
+        raise ValueError(f"--kl-windows pooled: {loaded.path} does not record its training windows")
+    return int(n)
+
+
+def _build_model(tc: TrainConfig, num_train: int) -> tuple[SAMLConfig, SAML]:
+    if tc.kl_windows not in ("split", "pooled"):
+        raise ValueError(f"--kl-windows {tc.kl_windows!r}: 'split' or 'pooled'")
     if not tc.init_from:
+        if tc.kl_windows == "pooled":
+            raise ValueError("--kl-windows pooled counts the start's windows: it needs --init-from")
         cfg = SAMLConfig.for_profile(tc.profile, ablation=tc.ablation, **tc.model_overrides)
         return cfg, SAML(cfg)
     loaded = load_checkpoint(tc.init_from, profile=tc.profile)
     cfg, net = loaded.cfg, loaded.model
-    if tc.ablation != cfg.ablation or tc.model_overrides:
+    overrides = dict(tc.model_overrides)
+    if tc.kl_windows == "pooled":
+        overrides["kl_num_train"] = pretraining_windows(loaded) + num_train
+    if tc.ablation != cfg.ablation or overrides:
         # e.g. fine-tune a full model's weights without the CSM, or with other loss weights;
         # overrides that change the architecture fail the strict load below
-        cfg = cfg.replace(ablation=tc.ablation, **tc.model_overrides)
+        cfg = cfg.replace(ablation=tc.ablation, **overrides)
         net = SAML(cfg)
         try:
             net.load_state_dict(loaded.model.state_dict(), strict=True)
@@ -445,7 +466,7 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     batch_size = tc.batch_size or profile.batch_size
     batch_size = max(1, min(batch_size, len(train_ds) // world))
 
-    cfg, net = _build_model(tc)
+    cfg, net = _build_model(tc, len(train_ds))
     net.encoder.skip_padded_rows = tc.skip_padded_rows
     net.decoder.factor_gru_input = tc.factor_gru_input
     # the loss runs the decoder's best mode after the forward: DistributedDataParallel's gradient

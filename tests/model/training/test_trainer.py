@@ -94,6 +94,21 @@ def test_freeze_names_the_prefix_that_matches_nothing(shards, run, tmp_path):
         train(tc)
 
 
+def test_pooled_kl_windows_count_the_start_and_the_split(shards, run, tmp_path):
+    out, _ = run
+    tc = TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "ft"), epochs=1, batch_size=16,
+                     warmup_steps=1, progress=False, init_from=str(out / "best.pt"), kl_windows="pooled")
+    train(tc)
+    tuned = load_checkpoint(tmp_path / "ft" / "best.pt")
+    assert tuned.cfg.kl_num_train == 84 + 84  # the start's 84 training windows, then the split's
+    rows = list(csv.DictReader(open(tmp_path / "ft" / "metrics.csv")))
+    kl_raw = load_checkpoint(out / "best.pt").model.perceiver.fusion_weights()[1].item()
+    assert float(rows[0]["kl"]) == pytest.approx(kl_raw / 168, rel=0.05)
+    with pytest.raises(ValueError, match="needs --init-from"):
+        train(TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "x"), epochs=1, progress=False,
+                          kl_windows="pooled", model_overrides=SMALL_MODEL))
+
+
 def test_evaluate_checkpoint_and_baseline_have_spec_keys(run, shards):
     out, _ = run
     m, preds, ds = evaluate(f"sim:{shards}", "test", checkpoint=str(out / "best.pt"))
