@@ -121,23 +121,28 @@ checkpoint-urban-lankershim: setup
 	  --command "make checkpoint-urban-lankershim" --compare 'sim-only models/urban=models/urban/model.pt'
 
 # The highway checkpoint fine-tuned on every group of the real NGSIM US-101 data (for planners on
-# real US highways). Its card also reports the same recipe trained on groups 1-14 only, scored
-# on the unseen groups 15-20. The shipped models/highway-ngsim was fine-tuned from the highway
-# checkpoint before the tracked csm_rho (git show 8af1a7f:models/highway/model.pt > FILE, then
-# NGSIM_START=FILE): from today's models/highway the held-out result is worse
-# (docs/results/ngsim_us101.md, last section).
-NGSIM_START ?= models/highway/model.pt
+# real US highways). Its card also reports the same recipe trained on groups 1-14 only (seeds
+# NGSIM_HELDOUT_SEEDS), scored on the unseen groups 15-20. The start, models/highway-ngsim/start.pt,
+# is a second run of checkpoint-highway's recipe (seed 0, without the learning-curve evaluations):
+# of the tracked-csm_rho runs it transferred best to the validation groups 13-14, and it fine-tunes
+# better than models/highway (docs/results/ngsim_us101.md, "A start, and the KL weight, for the
+# fine-tuning"). --kl-windows pooled weighs the Tail Perceiver's KL by the start's and NGSIM's
+# windows together.
+NGSIM_START ?= models/highway-ngsim/start.pt
+NGSIM_HELDOUT_SEEDS ?= 0 1 2
 NGSIM_ALL  = commonroad:$(NGSIM_DIR)?train=1-20&val=13,14&test=15-20
 NGSIM_1_14 = commonroad:$(NGSIM_DIR)?train=1-14&val=13,14&test=15-20
 NGSIM_TUNE = --profile highway --init-from $(NGSIM_START) --epochs 60 --batch-size 32 \
-	--refit-mode-head 30 --seed 0 --quiet
+	--refit-mode-head 30 --kl-windows pooled --quiet
 checkpoint-highway-ngsim: setup
-	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_1_14)' $(NGSIM_TUNE) --out runs/highway-ngsim-1-14 $(RESUME)
-	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_ALL)' $(NGSIM_TUNE) --out runs/highway-ngsim $(RESUME)
+	for s in $(NGSIM_HELDOUT_SEEDS); do \
+	  OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_1_14)' $(NGSIM_TUNE) --seed $$s \
+	    --out runs/highway-ngsim-1-14-s$$s $(RESUME) || exit 1; done
+	OMP_NUM_THREADS=1 $(BIN)/saml train --data '$(NGSIM_ALL)' $(NGSIM_TUNE) --seed 0 --out runs/highway-ngsim $(RESUME)
 	mkdir -p models/highway-ngsim && cp runs/highway-ngsim/best.pt models/highway-ngsim/model.pt
 	$(BIN)/python -m model.training.card --checkpoint models/highway-ngsim/model.pt --data '$(NGSIM_ALL)' \
 	  --summary runs/highway-ngsim/train_summary.json --command "make checkpoint-highway-ngsim" \
-	  --heldout 'runs/highway-ngsim-1-14/best.pt=$(NGSIM_1_14)'
+	  $(foreach s,$(NGSIM_HELDOUT_SEEDS),--heldout 'runs/highway-ngsim-1-14-s$(s)/best.pt=$(NGSIM_1_14)')
 
 # Lint first (ruff, pyproject [tool.ruff]; mypy on model/inference and service, pyproject
 # [tool.mypy]), then the suite. pytest exits 5 when it collects no
