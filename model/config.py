@@ -179,9 +179,10 @@ class SAMLConfig:
     # RMSE; this term makes mode 0 that mean.
     mean_mode_weight: float = 0.0
     # Windows the ELBO's KL weight 1 / N counts; 0: the training split's own size. A fine-tuning
-    # on a few hundred real windows weighs the Tail Perceiver's KL 1 / 644 instead of the
-    # pretraining's 1 / 48 000, which pulls the pretrained posterior back towards the prior; the
-    # ELBO over both data sets counts N_pretrain + N_finetune.
+    # on a few hundred windows from a checkpoint pretrained on tens of thousands would weigh the
+    # Tail Perceiver's KL far more than the pretraining did and pull the pretrained posterior back
+    # towards the prior; the ELBO over both data sets counts N_pretrain + N_finetune
+    # (``saml train --kl-windows pooled`` sets it).
     kl_num_train: int = 0
     lambda1: float = 1.0  # Tail-Index rank loss
     lambda2: float = 1.0  # meta loss
