@@ -163,7 +163,7 @@ def cmd_train(args: argparse.Namespace) -> int:
                      resume=args.resume, progress=not args.quiet, model_overrides=overrides,
                      eval_every_samples=args.eval_every_samples,
                      refit_mode_head_epochs=args.refit_mode_head, mirror_prob=args.mirror,
-                     ema_decay=args.ema, kl_windows=args.kl_windows)
+                     ema_decay=args.ema, kl_windows=args.kl_windows, val_data=args.val_data or [])
     summary = train(tc)
     print(f"trained {summary['steps']} steps in {summary['train_seconds']} s -> {args.out}/best.pt")
     return 0
@@ -251,6 +251,10 @@ def add_training_commands(sub: argparse._SubParsersAction) -> None:
                     help="windows the Tail Perceiver's KL weight 1/N counts: the training split's "
                          "(default) or, with --init-from, the start's pretraining windows plus "
                          "the split's (the ELBO over both data sets)")
+    tr.add_argument("--val-data", action="append", metavar="SOURCE:PATH",
+                    help="validate on the val split of this source instead of --data's (best.pt, "
+                         "the learning curve, the mode-head refit), e.g. recorded traffic while "
+                         "training on simulation (repeatable)")
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(func=cmd_train)
 

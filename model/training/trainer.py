@@ -103,6 +103,9 @@ class TrainConfig:
     # fine-tuning, "pooled" (the start's pretraining windows plus the split's: the ELBO over
     # both data sets, so a few hundred real windows do not pull the posterior to the prior)
     kl_windows: str = "split"
+    # sources whose val split validates the run (best.pt, the learning curve, the mode-head
+    # refit) instead of ``data``'s, e.g. recorded traffic while training on simulation
+    val_data: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -460,9 +463,11 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
     val_ds = None  # sources without a validation split: best.pt tracks the training loss
     if tc.val_max_samples != 0:
         try:
-            val_ds = seeded_subset(_concat(tc.data, tc.profile, "val"), tc.val_max_samples, tc.seed + 1)
-        except ValueError:
-            pass
+            val_ds = seeded_subset(_concat(tc.val_data or tc.data, tc.profile, "val"), tc.val_max_samples,
+                                   tc.seed + 1)
+        except ValueError as e:
+            if tc.val_data:  # asked for by name: its missing val split is an error
+                raise ValueError(f"--val-data {', '.join(tc.val_data)}: {e}") from None
     batch_size = tc.batch_size or profile.batch_size
     batch_size = max(1, min(batch_size, len(train_ds) // world))
 
@@ -549,6 +554,8 @@ def train(tc: TrainConfig) -> dict[str, Any]:
 
     data_info = {"sources": tc.data, "train_split": "train", "val_split": "val" if val_ds else None,
                  "num_train": len(train_ds), "num_val": len(val_ds) if val_ds else 0}
+    if tc.val_data:
+        data_info["val_sources"] = tc.val_data
     logger = _Logger(run_dir, append=tc.resume and start_epoch > 0) if rank == 0 else None
     curve = _Curve(run_dir, tc.eval_every_samples if rank == 0 else None, val_ds, tc.profile,
                    samples_done=step * run.batch_size * world)

@@ -1,5 +1,6 @@
 import csv
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ from model.inference.checkpoint import CheckpointError, load_checkpoint, read_ch
 from model.training.evaluate import evaluate
 from model.training.trainer import TrainConfig, WithTailMetrics, train
 from model.transforms import SampleBlock, collate
-from tests.synthetic import SMALL_MODEL
+from tests.synthetic import SMALL_MODEL, write_synthetic_shards
 
 
 
@@ -107,6 +108,19 @@ def test_pooled_kl_windows_count_the_start_and_the_split(shards, run, tmp_path):
     with pytest.raises(ValueError, match="needs --init-from"):
         train(TrainConfig(data=[f"sim:{shards}"], out=str(tmp_path / "x"), epochs=1, progress=False,
                           kl_windows="pooled", model_overrides=SMALL_MODEL))
+
+
+def test_val_data_validates_on_another_source(shards, tmp_path):
+    other = write_synthetic_shards(tmp_path / "other", n=60, seed=1)  # 9 val windows, not 18
+    tc = TrainConfig(data=[f"sim:{shards}"], val_data=[f"sim:{other}"], out=str(tmp_path / "r"), epochs=1,
+                     batch_size=16, warmup_steps=1, progress=False, model_overrides=SMALL_MODEL)
+    summary = train(tc)
+    raw = read_checkpoint(tmp_path / "r" / "best.pt")
+    assert raw["data"]["num_train"] == 84 and raw["data"]["num_val"] == 9
+    assert raw["data"]["val_sources"] == [f"sim:{other}"] and summary["data"]["num_val"] == 9
+    no_val = write_synthetic_shards(tmp_path / "no_val", n=10)  # every window in the train split
+    with pytest.raises(ValueError, match=r"--val-data sim:.*no_val.*no 'val' windows"):
+        train(replace(tc, val_data=[f"sim:{no_val}"], out=str(tmp_path / "r2")))
 
 
 def test_evaluate_checkpoint_and_baseline_have_spec_keys(run, shards):
