@@ -399,11 +399,7 @@ def pretraining_windows(loaded: LoadedCheckpoint) -> int:
 
 
 def _build_model(tc: TrainConfig, num_train: int) -> tuple[SAMLConfig, SAML]:
-    if tc.kl_windows not in ("split", "pooled"):
-        raise ValueError(f"--kl-windows {tc.kl_windows!r}: 'split' or 'pooled'")
     if not tc.init_from:
-        if tc.kl_windows == "pooled":
-            raise ValueError("--kl-windows pooled counts the start's windows: it needs --init-from")
         cfg = SAMLConfig.for_profile(tc.profile, ablation=tc.ablation, **tc.model_overrides)
         return cfg, SAML(cfg)
     loaded = load_checkpoint(tc.init_from, profile=tc.profile)
@@ -456,6 +452,10 @@ def build_training(tc: TrainConfig, fit_data_parts: bool = True) -> TrainingRun:
         raise ValueError(f"--mirror {tc.mirror_prob}: a probability in [0, 1]")
     if not 0.0 <= tc.ema_decay < 1.0:
         raise ValueError(f"--ema {tc.ema_decay}: a decay in [0, 1) (0: off)")
+    if tc.kl_windows not in ("split", "pooled"):
+        raise ValueError(f"--kl-windows {tc.kl_windows!r}: 'split' or 'pooled'")
+    if tc.kl_windows == "pooled" and not tc.init_from:
+        raise ValueError("--kl-windows pooled counts the start's windows: it needs --init-from")
     rank, world = _dist_info()
     seed_everything(tc.seed)
     profile = get_profile(tc.profile)
